@@ -1,0 +1,13 @@
+"""Shared fixtures: the symbolic derivation is done once per test session."""
+
+from __future__ import annotations
+
+import pytest
+
+from derive.model import EquationsOfMotion, derive
+
+
+@pytest.fixture(scope="session")
+def eom() -> EquationsOfMotion:
+    """The paper's model, derived symbolically."""
+    return derive()
