@@ -96,9 +96,13 @@ def emit_c_header(kernels: list[CseKernel], digest: str) -> str:
     for ck in kernels:
         k = ck.kernel
         out.append(f"/* {k.name}: {k.doc} ({len(k.outputs)} outputs) */")
-        out.append(f"#define {PREFIX.upper()}{k.name.upper()}_N_OUT {len(k.outputs)}")
+        out.append(f"#define {PREFIX.upper()}N_OUT_{k.name} {len(k.outputs)}")
         out.append(f"void {PREFIX}{k.name}(const double *z, const double *p, double *out);")
         out.append("")
+    listed = " ".join(f"X({ck.kernel.name})" for ck in kernels)
+    out.append("/* X-macro over the kernels in emission order (the order of KERNELS in Python). */")
+    out.append(f"#define {PREFIX.upper()}KERNELS(X) {listed}")
+    out.append("")
     out.append(f"#endif /* {guard} */")
     return "\n".join(out) + "\n"
 

@@ -1,0 +1,109 @@
+/* RK4 step of x' = f(x, u) with exact first and second derivatives (forward mode through the
+ * four stages), built on the generated kernels. z = (x, u) are the differentiated inputs. */
+#include <string.h>
+
+#include "pumptrack_api.h"
+#include "pumptrack_model.h"
+
+#define NX 4
+#define NZ 5
+
+/* A value with its first and second derivatives with respect to z. */
+typedef struct {
+    double v[NZ];
+    double d[NZ][NZ];
+    double dd[NZ][NZ][NZ];
+} jet;
+
+/* Stage k = f(w) with w = (y, u): value, and derivatives up to `order` by the chain rule.
+ * Only row 1 of f (phi'') is nonlinear; rows 0, 2, 3 copy w[1], w[3], w[4]. */
+static void stage(int order, const jet *w, const double *p, jet *k)
+{
+    double o[PT_N_OUT_phidd_hess];
+    double grad[NZ];
+    double hess[NZ][NZ];
+    if (order == 0) {
+        pt_rhs(w->v, p, o);
+        memcpy(k->v, o, NX * sizeof(double));
+        return;
+    }
+    pt_phidd_hess(w->v, p, o); /* value, gradient, packed lower-triangular Hessian */
+    for (int a = 0; a < NZ; ++a) grad[a] = o[1 + a];
+    for (int i = 0, n = 0; i < NZ; ++i)
+        for (int j = 0; j <= i; ++j, ++n) hess[i][j] = hess[j][i] = o[1 + NZ + n];
+    static const int copied[NX] = {1, -1, 3, 4}; /* which w a linear row copies */
+    for (int i = 0; i < NX; ++i) {
+        if (copied[i] >= 0) {
+            const int c = copied[i];
+            k->v[i] = w->v[c];
+            memcpy(k->d[i], w->d[c], sizeof k->d[i]);
+            if (order > 1) memcpy(k->dd[i], w->dd[c], sizeof k->dd[i]);
+            continue;
+        }
+        k->v[i] = o[0];
+        for (int a = 0; a < NZ; ++a) {
+            double s = 0.0;
+            for (int j = 0; j < NZ; ++j) s += grad[j] * w->d[j][a];
+            k->d[i][a] = s;
+        }
+        if (order < 2) continue;
+        double hw[NZ][NZ]; /* hess * dw/dz */
+        for (int j = 0; j < NZ; ++j)
+            for (int b = 0; b < NZ; ++b) {
+                double s = 0.0;
+                for (int m = 0; m < NZ; ++m) s += hess[j][m] * w->d[m][b];
+                hw[j][b] = s;
+            }
+        for (int a = 0; a < NZ; ++a)
+            for (int b = 0; b < NZ; ++b) {
+                double s = 0.0;
+                for (int j = 0; j < NZ; ++j) s += w->d[j][a] * hw[j][b] + grad[j] * w->dd[j][a][b];
+                k->dd[i][a][b] = s;
+            }
+    }
+}
+
+/* w = base + c * k on the state rows; w[4] stays u. */
+static void axpy(int order, const jet *base, double c, const jet *k, jet *w)
+{
+    for (int i = 0; i < NX; ++i) {
+        w->v[i] = base->v[i] + c * k->v[i];
+        if (order < 1) continue;
+        for (int a = 0; a < NZ; ++a) w->d[i][a] = base->d[i][a] + c * k->d[i][a];
+        if (order < 2) continue;
+        for (int a = 0; a < NZ; ++a)
+            for (int b = 0; b < NZ; ++b) w->dd[i][a][b] = base->dd[i][a][b] + c * k->dd[i][a][b];
+    }
+}
+
+void pt_rk4_step(int order, const double *x, double u, const double *p, double h,
+                 double *x_next, double *J, double *H)
+{
+    static const double c_in[4] = {0.0, 0.5, 0.5, 1.0}; /* stage offsets */
+    static const double b_out[4] = {1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0};
+    jet z, w, k, acc;
+    memset(&z, 0, sizeof z);
+    for (int i = 0; i < NX; ++i) z.v[i] = x[i];
+    z.v[NX] = u;
+    for (int a = 0; a < NZ; ++a) z.d[a][a] = 1.0;
+    w = z;
+    acc = z;
+    for (int s = 0; s < 4; ++s) {
+        if (s > 0) axpy(order, &z, c_in[s] * h, &k, &w);
+        stage(order, &w, p, &k);
+        axpy(order, &acc, b_out[s] * h, &k, &acc);
+    }
+    memcpy(x_next, acc.v, NX * sizeof(double));
+    if (order >= 1 && J)
+        for (int i = 0; i < NX; ++i) memcpy(J + NZ * i, acc.d[i], NZ * sizeof(double));
+    if (order >= 2 && H)
+        for (int i = 0; i < NX; ++i) memcpy(H + NZ * NZ * i, acc.dd[i], NZ * NZ * sizeof(double));
+}
+
+void pt_simulate(long n_steps, double h, const double *x0, const double *u, const double *p,
+                 double *traj)
+{
+    memcpy(traj, x0, NX * sizeof(double));
+    for (long t = 0; t < n_steps; ++t)
+        pt_rk4_step(0, traj + NX * t, u[t], p, h, traj + NX * (t + 1), 0, 0);
+}

@@ -1,0 +1,17 @@
+"""The classical fourth-order Runge-Kutta step, written once for NumPy arrays and CasADi SX."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TypeVar
+
+T = TypeVar("T")
+
+
+def rk4_step(f: Callable[[T, T], T], x: T, u: T, h: float) -> T:
+    """x(t + h) of x' = f(x, u) with u held constant over the step (the paper's integrator)."""
+    k1 = f(x, u)
+    k2 = f(x + h / 2 * k1, u)
+    k3 = f(x + h / 2 * k2, u)
+    k4 = f(x + h * k3, u)
+    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)

@@ -1,0 +1,73 @@
+"""Fixed-step RK4 simulation of the full state for a given input sequence."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from pumptrack import dynamics, native
+from pumptrack.integrator import rk4_step
+from pumptrack.params import Params
+
+#: The paper's step size [s].
+H_PAPER = 0.01
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """States at t[0..N] and the inputs held over each step t[k] .. t[k+1]."""
+
+    t: np.ndarray  #: times [s], shape (N + 1,)
+    x: np.ndarray  #: states (phi, phi', l, l'), shape (N + 1, 4)
+    u: np.ndarray  #: inputs l'' [m/s^2], shape (N,)
+
+
+def _check(x0: np.ndarray, u: np.ndarray, h: float) -> None:
+    if x0.shape != (dynamics.N_STATE,):
+        raise ValueError(f"x0 must have shape (4,) (phi, dphi, l, dl), got {x0.shape}")
+    if u.ndim != 1:
+        raise ValueError(f"u must be a 1-D sequence of inputs, got shape {u.shape}")
+    if not (math.isfinite(h) and h > 0):
+        raise ValueError(f"step size h must be positive and finite, got {h!r} s")
+    if not (np.all(np.isfinite(x0)) and np.all(np.isfinite(u))):
+        raise ValueError("x0 and u must be finite")
+
+
+def simulate(
+    x0,
+    u,
+    h: float = H_PAPER,
+    params: Params | None = None,
+    backend: str = "native",
+) -> Trajectory:
+    """RK4 roll-out of ``len(u)`` steps of size ``h`` [s] from ``x0``."""
+    x0 = np.asarray(x0, dtype=float)
+    u = np.asarray(u, dtype=float)
+    _check(x0, u, h)
+    p = np.ascontiguousarray((params or Params()).as_array())
+    n = u.shape[0]
+    traj = np.empty((n + 1, dynamics.N_STATE))
+    lib = native.library() if dynamics.resolve_backend(backend) == "native" else None
+    if lib is not None:
+        u_c = np.ascontiguousarray(u)
+        ffi = lib.ffi
+        lib.lib.pt_simulate(
+            n,
+            h,
+            ffi.from_buffer("double[]", np.ascontiguousarray(x0)),
+            ffi.from_buffer("double[]", u_c),
+            ffi.from_buffer("double[]", p),
+            ffi.from_buffer("double[]", traj, require_writable=True),
+        )
+    else:
+        def f(x: np.ndarray, uk: float) -> np.ndarray:
+            return dynamics.evaluate("rhs", np.append(x, uk)[None, :], p, "python")[0]
+
+        traj[0] = x0
+        for k in range(n):
+            traj[k + 1] = rk4_step(f, traj[k], u[k], h)
+    if not np.all(np.isfinite(traj)):
+        raise FloatingPointError("the simulation diverged (non-finite states)")
+    return Trajectory(t=h * np.arange(n + 1), x=traj, u=u.copy())
