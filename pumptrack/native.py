@@ -160,6 +160,8 @@ def library() -> NativeLibrary | None:
     try:
         return load()
     except NativeUnavailable as exc:
-        print(f"pumptrack: native backend unavailable, using the Python fallback: {exc}",
-              file=sys.stderr)
+        print(
+            f"pumptrack: native backend unavailable, using the Python fallback: {exc}",
+            file=sys.stderr,
+        )
         return None

@@ -62,6 +62,7 @@ def simulate(
             ffi.from_buffer("double[]", traj, require_writable=True),
         )
     else:
+
         def f(x: np.ndarray, uk: float) -> np.ndarray:
             return dynamics.evaluate("rhs", np.append(x, uk)[None, :], p, "python")[0]
 

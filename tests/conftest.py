@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 
+from derive.kernels import Kernel, build_kernels
 from derive.model import EquationsOfMotion, derive
 
 
@@ -11,3 +12,9 @@ from derive.model import EquationsOfMotion, derive
 def eom() -> EquationsOfMotion:
     """The paper's model, derived symbolically."""
     return derive()
+
+
+@pytest.fixture(scope="session")
+def kernels(eom: EquationsOfMotion) -> list[Kernel]:
+    """The emitted kernels, before CSE."""
+    return build_kernels(eom)
