@@ -16,26 +16,25 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Regenerate the emitted code (and by default print the Appendix A report)."""
+    """Check Appendix A (printing the report) and regenerate the emitted code."""
     parser = argparse.ArgumentParser(prog="python -m derive", description=__doc__)
     parser.add_argument("--out", type=Path, default=REPO / "generated", help="output folder")
-    parser.add_argument("--skip-check", action="store_true", help="skip the Appendix A report")
     args = parser.parse_args(argv)
 
     start = time.perf_counter()
     eom = derive()
-    status = 0
-    if not args.skip_check:
-        verdicts = check_appendix.compare(eom, check_appendix.DEFAULT_POINTS)
-        print(check_appendix.report(verdicts, eom, check_appendix.DEFAULT_POINTS))
-        status = 0 if check_appendix.all_agree(verdicts) else 1
+    verdicts = check_appendix.compare(eom, check_appendix.DEFAULT_POINTS)
+    print(check_appendix.report(verdicts, eom, check_appendix.DEFAULT_POINTS))
+    status = 0 if check_appendix.all_agree(verdicts) else 1
     kernels = build_kernels(eom)
     bad = [k.name for k in kernels if not free_symbols_ok(k)]
     if bad:
         print(f"error: kernels depend on unknown symbols: {bad}", file=sys.stderr)
         return 1
     args.out.mkdir(parents=True, exist_ok=True)
-    for name, text in render(kernels).items():
+    files = render(kernels)
+    files[check_appendix.VERDICT_FILE] = check_appendix.verdict_json(verdicts)
+    for name, text in files.items():
         (args.out / name).write_text(text, encoding="utf-8")
         print(f"wrote {args.out / name}")
     print(f"derive: {time.perf_counter() - start:.1f} s")

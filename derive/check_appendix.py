@@ -5,6 +5,7 @@ Run ``python -m derive.check_appendix`` (``make check-appendix``) for the report
 
 from __future__ import annotations
 
+import json
 import sys
 from dataclasses import dataclass
 
@@ -23,6 +24,7 @@ PARAMETER_SETS: dict[str, tuple[float, ...]] = {
 }
 DEFAULT_POINTS = 2000
 TOLERANCE = 1e-12
+VERDICT_FILE = "appendix_a_check.json"
 #: Sampling box of the check: phi, phi', l, l', u.
 DOMAIN = ((0.0, 2 * np.pi), (-3.0, 3.0), (0.2, 0.7), (-2.0, 2.0), (-10.0, 30.0))
 
@@ -119,6 +121,28 @@ def report(verdicts: list[TermVerdict], eom: EquationsOfMotion, n_points: int) -
             lines.append(f"{v.name} disagrees; derived form: {sp.sstr(getattr(eom, v.name))}")
     lines.append("columns: max |derived - printed| / max(|derived|, |printed|) over the points")
     return "\n".join(lines)
+
+
+def verdict_json(verdicts: list[TermVerdict]) -> str:
+    """Machine-independent verdicts for generated/: agreement flags, not the raw differences.
+
+    The differences themselves are at rounding level and vary with the platform's libm, which
+    would make the committed file differ between machines.
+    """
+    data = {
+        "check": "derive/check_appendix.py",
+        "points": DEFAULT_POINTS,
+        "parameter_sets": {k: list(v) for k, v in PARAMETER_SETS.items()},
+        "tolerance_relative": TOLERANCE,
+        "terms": {
+            v.name: {
+                "symbolic": "agree" if v.symbolic_zero else "differ",
+                "numeric_within_tolerance": max(v.max_rel_diff.values()) < TOLERANCE,
+            }
+            for v in verdicts
+        },
+    }
+    return json.dumps(data, indent=2, sort_keys=True) + "\n"
 
 
 def all_agree(verdicts: list[TermVerdict]) -> bool:

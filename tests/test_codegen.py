@@ -25,7 +25,7 @@ def test_generated_is_fresh_and_independent_of_hash_seed(tmp_path: Path) -> None
     """Regenerating (with another hash seed) gives the committed files byte for byte."""
     env = {**os.environ, "PYTHONHASHSEED": "12345"}
     subprocess.run(
-        [sys.executable, "-m", "derive", "--skip-check", "--out", str(tmp_path)],
+        [sys.executable, "-m", "derive", "--out", str(tmp_path)],
         cwd=REPO,
         env=env,
         check=True,
@@ -43,7 +43,9 @@ def test_banner_names_generator_and_input_hash() -> None:
     digest = input_hash()
     for path in GENERATED.iterdir():
         head = path.read_text()[:600]
-        if path.suffix == ".json":
+        if path.name == "appendix_a_check.json":
+            assert '"symbolic": "agree"' in path.read_text()
+        elif path.suffix == ".json":
             assert digest in head
         else:
             assert "DO NOT EDIT" in head and "python -m derive" in head and digest in head

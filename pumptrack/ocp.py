@@ -1,0 +1,303 @@
+"""The paper's optimal control problem (Section III) as a multiple-shooting NLP for IPOPT.
+
+min  int_0^T q^T x + u^2 dt   s.t.  x' = f(x, u),  x(0) = x0,  l_min <= l <= l_max,
+                                    u_min <= u <= u_max
+
+Discretisation: N = T / h intervals, u piecewise constant, one RK4 step of size h per interval
+(the paper's integrator), and the continuity defects x_{k+1} - F(x_k, u_k) = 0 as equality
+constraints. The cost integral uses the trapezoidal rule for q^T x on the grid and is exact for
+u^2 (u is constant on each interval): J = h sum_k [q^T (x_k + x_{k+1}) / 2 + u_k^2].
+With ``backend="native"`` every evaluation of the dynamics and its first and second derivatives
+in IPOPT's loop is the native library's code.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from pumptrack import experiment
+from pumptrack.casadi_model import model_functions
+from pumptrack.params import Params
+from pumptrack.simulate import simulate
+
+HESSIAN_MODES = ("exact", "limited-memory")
+#: CasADi's per-function timing statistics of an nlpsol.
+NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
+
+
+def _paper_bounds() -> tuple[tuple[float, float], tuple[float, float]]:
+    b = experiment.bounds()
+    return (b.l_min, b.l_max), (b.u_min, b.u_max)
+
+
+def _default_l_bounds() -> tuple[float, float]:
+    return _paper_bounds()[0]
+
+
+def _default_u_bounds() -> tuple[float, float]:
+    return _paper_bounds()[1]
+
+
+@dataclass(frozen=True)
+class OcpSettings:
+    """Every setting of the paper's OCP, SI units; defaults are the paper's."""
+
+    T: float = 5.0  #: horizon [s]
+    h: float = 0.01  #: RK4 step = shooting interval [s]
+    l_bounds: tuple[float, float] = field(default_factory=_default_l_bounds)  #: [m]
+    u_bounds: tuple[float, float] = field(default_factory=_default_u_bounds)  #: [m/s^2]
+    q: tuple[float, float, float, float] = (-65.0, -65.0, 0.0, 0.0)  #: linear state weights
+    #: initial state (phi [rad], phi' [rad/s], l [m], l' [m/s]); None: (0, pi/3, l_mid, 0)
+    x0: tuple[float, float, float, float] | None = None
+    params: Params = field(default_factory=Params)
+    hessian: str = "exact"  #: "exact" or "limited-memory"
+    max_iter: int = 3000
+    tol: float = 1e-8  #: IPOPT's overall tolerance
+    constr_viol_tol: float = 1e-10  #: IPOPT's tolerance on the continuity defects
+
+    def __post_init__(self) -> None:
+        for name in ("T", "h"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be positive and finite, got {value!r} s")
+        n = self.T / self.h
+        if abs(n - round(n)) > 1e-9 * max(1.0, n):
+            raise ValueError(f"T = {self.T} s is not a whole multiple of h = {self.h} s")
+        for name, unit in (("l_bounds", "m"), ("u_bounds", "m/s^2")):
+            lo, hi = _pair(getattr(self, name), name)
+            if not lo < hi:
+                raise ValueError(f"{name} are inverted or empty: [{lo}, {hi}] {unit}")
+            object.__setattr__(self, name, (lo, hi))
+        q = tuple(float(v) for v in self.q)
+        if len(q) != 4 or not all(math.isfinite(v) for v in q):
+            raise ValueError(f"q must be 4 finite weights, got {self.q!r}")
+        object.__setattr__(self, "q", q)
+        if self.x0 is not None:
+            x0 = tuple(float(v) for v in self.x0)
+            if len(x0) != 4 or not all(math.isfinite(v) for v in x0):
+                raise ValueError(f"x0 must be 4 finite numbers, got {self.x0!r}")
+            object.__setattr__(self, "x0", x0)
+        lo, hi = self.l_bounds
+        l0 = self.initial_state[2]
+        if not lo <= l0 <= hi:
+            raise ValueError(f"x0 has l = {l0} m outside the l bounds [{lo}, {hi}] m")
+        if self.hessian not in HESSIAN_MODES:
+            raise ValueError(f"hessian must be one of {HESSIAN_MODES}, got {self.hessian!r}")
+        if not (isinstance(self.max_iter, int) and self.max_iter > 0):
+            raise ValueError(f"max_iter must be a positive integer, got {self.max_iter!r}")
+
+    @property
+    def N(self) -> int:
+        """Number of shooting intervals."""
+        return round(self.T / self.h)
+
+    @property
+    def initial_state(self) -> tuple[float, float, float, float]:
+        """x0, with the paper's default (0, pi/3, (l_min + l_max)/2, 0) when not given.
+
+        The paper prints l0 = (l_max + l_min/2) = 0.735 m, above l_max: read as the midpoint.
+        """
+        if self.x0 is not None:
+            return self.x0
+        return (0.0, math.pi / 3, sum(self.l_bounds) / 2, 0.0)
+
+    def as_dict(self) -> dict:
+        """All settings (with the resolved x0), JSON-ready."""
+        d = asdict(self)
+        d["x0"] = list(self.initial_state)
+        d["N"] = self.N
+        return d
+
+
+def _pair(value, name: str) -> tuple[float, float]:
+    pair = tuple(float(v) for v in value)
+    if len(pair) != 2 or not all(math.isfinite(v) for v in pair):
+        raise ValueError(f"{name} must be two finite numbers (lower, upper), got {value!r}")
+    return pair  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class Nlp:
+    """A built solver and what is needed to call it and read its solution."""
+
+    solver: ca.Function
+    lbw: np.ndarray
+    ubw: np.ndarray
+    settings: OcpSettings
+    backend: str
+    build_seconds: float
+    #: the progress callback; held here because CasADi keeps only a weak reference to it
+    callback: object | None = None
+
+    def pack(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Decision vector w = (vec(X), U) from states (N+1, 4) and inputs (N,)."""
+        return np.concatenate([np.asarray(x, float).reshape(-1), np.asarray(u, float)])
+
+    def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """States (N+1, 4) and inputs (N,) from a decision vector."""
+        n = self.settings.N
+        w = np.asarray(w, float).reshape(-1)
+        return w[: 4 * (n + 1)].reshape(n + 1, 4), w[4 * (n + 1) :]
+
+
+class _Progress(ca.Callback):
+    """IPOPT iteration callback: one line per iteration (objective, largest defect)."""
+
+    def __init__(self, nx: int, ng: int, report: Callable[[str], None]) -> None:
+        ca.Callback.__init__(self)
+        self.nx, self.ng, self.report = nx, ng, report
+        self.iteration = 0
+        self.start = time.perf_counter()
+        self.construct("progress", {})
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "ret"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        name = ca.nlpsol_out(i)
+        sizes = {"f": 1, "x": self.nx, "lam_x": self.nx, "g": self.ng, "lam_g": self.ng}
+        return ca.Sparsity.dense(sizes[name], 1) if name in sizes else ca.Sparsity(0, 0)
+
+    def eval(self, arg):  # noqa: D102 - CasADi callback protocol
+        f = float(arg[ca.nlpsol_out().index("f")])
+        g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
+        defect = float(np.max(np.abs(g))) if g.size else 0.0
+        elapsed = time.perf_counter() - self.start
+        self.report(
+            f"iter {self.iteration:4d}  objective {f:14.6f}  max defect {defect:9.2e}  "
+            f"{elapsed:6.2f} s"
+        )
+        self.iteration += 1
+        return [0]
+
+
+def build_nlp(
+    settings: OcpSettings,
+    backend: str = "native",
+    progress: Callable[[str], None] | None = None,
+    expand: bool | None = None,
+) -> Nlp:
+    """Build the multiple-shooting NLP and its IPOPT solver.
+
+    ``expand`` (SX expansion of the MX graph) defaults to True on the Python backend and must
+    stay False on the native one (external functions cannot be expanded).
+    """
+    start = time.perf_counter()
+    model = model_functions(settings.params, settings.h, backend)
+    n = settings.N
+    X = ca.MX.sym("X", 4, n + 1)
+    U = ca.MX.sym("U", 1, n)
+    x_next = model.step.map(n)(X[:, :n], U)
+    defects = ca.vec(X[:, 1:] - x_next)
+    q = ca.DM(settings.q)
+    h = settings.h
+    cost = h * (ca.sum2(ca.mtimes(q.T, (X[:, :n] + X[:, 1:]) / 2)) + ca.sumsqr(U))
+    w = ca.vertcat(ca.vec(X), ca.vec(U))
+
+    lbx = np.full((n + 1, 4), -np.inf)
+    ubx = np.full((n + 1, 4), np.inf)
+    lbx[:, 2], ubx[:, 2] = settings.l_bounds
+    lbx[0] = ubx[0] = settings.initial_state
+    lbw = np.concatenate([lbx.reshape(-1), np.full(n, settings.u_bounds[0])])
+    ubw = np.concatenate([ubx.reshape(-1), np.full(n, settings.u_bounds[1])])
+
+    opts: dict = {
+        "expand": (model.backend == "python") if expand is None else expand,
+        "print_time": False,
+        "ipopt": {
+            "print_level": 0,
+            "sb": "yes",
+            "tol": settings.tol,
+            "constr_viol_tol": settings.constr_viol_tol,
+            "max_iter": settings.max_iter,
+            "hessian_approximation": settings.hessian,
+        },
+    }
+    callback = None if progress is None else _Progress(w.shape[0], defects.shape[0], progress)
+    if callback is not None:
+        opts["iteration_callback"] = callback
+    solver = ca.nlpsol("pumptrack_ocp", "ipopt", {"x": w, "f": cost, "g": defects}, opts)
+    return Nlp(
+        solver=solver,
+        lbw=lbw,
+        ubw=ubw,
+        settings=settings,
+        backend=model.backend,
+        build_seconds=time.perf_counter() - start,
+        callback=callback,
+    )
+
+
+@dataclass(frozen=True)
+class OcpResult:
+    """The solution (or the last iterate of a failed solve) and IPOPT's account of it."""
+
+    t: np.ndarray  #: (N+1,) [s]
+    x: np.ndarray  #: (N+1, 4) states
+    u: np.ndarray  #: (N,) inputs [m/s^2]
+    objective: float
+    status: str  #: IPOPT's return status, e.g. "Solve_Succeeded"
+    success: bool
+    iterations: int
+    solve_seconds: float  #: wall time of the IPOPT call
+    build_seconds: float  #: wall time of building the NLP and solver
+    backend: str
+    max_defect: float  #: largest continuity defect |x_{k+1} - F(x_k, u_k)|
+    timings: dict[str, float]  #: CasADi's t_wall_* per NLP function [s]
+    settings: OcpSettings
+
+
+def passive_guess(settings: OcpSettings) -> tuple[np.ndarray, np.ndarray]:
+    """The paper-style initial guess: the u = 0 roll-out from x0."""
+    u = np.zeros(settings.N)
+    traj = simulate(settings.initial_state, u, settings.h, settings.params)
+    return traj.x, u
+
+
+def solve(
+    settings: OcpSettings | None = None,
+    backend: str = "native",
+    guess: tuple[np.ndarray, np.ndarray] | None = None,
+    progress: Callable[[str], None] | None = None,
+    nlp: Nlp | None = None,
+) -> OcpResult:
+    """Solve the OCP from ``guess`` (default: the passive roll-out)."""
+    settings = settings or OcpSettings()
+    nlp = nlp or build_nlp(settings, backend, progress)
+    x_guess, u_guess = guess if guess is not None else passive_guess(settings)
+    w0 = np.clip(nlp.pack(x_guess, u_guess), nlp.lbw, nlp.ubw)
+    start = time.perf_counter()
+    sol = nlp.solver(x0=w0, lbx=nlp.lbw, ubx=nlp.ubw, lbg=0.0, ubg=0.0)
+    seconds = time.perf_counter() - start
+    stats = nlp.solver.stats()
+    x, u = nlp.unpack(np.asarray(sol["x"]))
+    return OcpResult(
+        t=settings.h * np.arange(settings.N + 1),
+        x=x,
+        u=u,
+        objective=float(sol["f"]),
+        status=str(stats["return_status"]),
+        success=bool(stats["success"]),
+        iterations=int(stats["iter_count"]),
+        solve_seconds=seconds,
+        build_seconds=nlp.build_seconds,
+        backend=nlp.backend,
+        max_defect=float(np.max(np.abs(np.asarray(sol["g"])))),
+        timings={k: float(stats.get(f"t_wall_{k}", 0.0)) for k in (*NLP_FUNCTIONS, "total")},
+        settings=settings,
+    )

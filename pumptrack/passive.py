@@ -1,0 +1,65 @@
+"""The paper's passive comparison: u = 0 roll-outs and the time they need to reach phi(T)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pumptrack.params import Params
+from pumptrack.simulate import Trajectory, simulate
+
+#: How much longer than the optimum's horizon a passive run may take before it counts as stalled.
+HORIZON_FACTOR = 4.0
+
+
+@dataclass(frozen=True)
+class PassiveRun:
+    """A u = 0 run from x0 with l0 replaced."""
+
+    label: str  #: "l_min", "l_mid" or "l_max"
+    l0: float  #: initial (and constant) link length [m]
+    time_to_phi_T: float | None  #: first time phi reaches the target [s]; None if never
+    trajectory: Trajectory
+
+
+def time_to_reach(traj: Trajectory, phi_target: float) -> float | None:
+    """First time phi(t) >= phi_target, linearly interpolated between steps; None if never."""
+    phi = traj.x[:, 0]
+    above = np.nonzero(phi >= phi_target)[0]
+    if above.size == 0:
+        return None
+    k = int(above[0])
+    if k == 0:
+        return float(traj.t[0])
+    frac = (phi_target - phi[k - 1]) / (phi[k] - phi[k - 1])
+    return float(traj.t[k - 1] + frac * (traj.t[k] - traj.t[k - 1]))
+
+
+def passive_runs(
+    x0: tuple[float, float, float, float],
+    l_bounds: tuple[float, float],
+    phi_target: float,
+    T: float,
+    h: float,
+    params: Params | None = None,
+    backend: str = "native",
+) -> list[PassiveRun]:
+    """Roll-outs with u = 0 from l0 in {l_min, (l_min + l_max)/2, l_max}."""
+    lo, hi = l_bounds
+    n = int(np.ceil(HORIZON_FACTOR * T / h))
+    runs = []
+    for label, l0 in (("l_min", lo), ("l_mid", (lo + hi) / 2), ("l_max", hi)):
+        start = np.array([x0[0], x0[1], l0, 0.0])
+        traj = simulate(start, np.zeros(n), h, params, backend)
+        runs.append(PassiveRun(label, l0, time_to_reach(traj, phi_target), traj))
+    return runs
+
+
+def lap_time_reduction_percent(runs: list[PassiveRun], T: float) -> float | None:
+    """100 (t_passive - T) / t_passive for the fastest passive run (None if none arrives)."""
+    times = [r.time_to_phi_T for r in runs if r.time_to_phi_T is not None]
+    if not times:
+        return None
+    best = min(times)
+    return 100.0 * (best - T) / best

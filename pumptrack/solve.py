@@ -1,0 +1,264 @@
+"""``python -m pumptrack.solve``: the paper's optimal pumping problem from the command line.
+
+Solves the OCP (defaults: the paper's Section III), runs the passive comparison, writes
+trajectory.csv, summary.json, report.md and the figures to --out, and prints a short table.
+Exit status: 0 solved, 1 IPOPT did not succeed (files still written, status recorded),
+2 bad input (nothing solved).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+import tomllib
+from pathlib import Path
+from typing import NoReturn
+
+from pumptrack import passive, results
+from pumptrack.ocp import HESSIAN_MODES, OcpResult, OcpSettings, build_nlp, solve
+from pumptrack.params import PARAM_NAMES, Params
+
+#: Keys a --config TOML file may hold (the long options, with underscores).
+CONFIG_KEYS = (
+    "T", "h", "l_bounds", "u_bounds", "q", "x0", *PARAM_NAMES,
+    "backend", "out", "warm_start", "hessian", "max_iter", "quiet", "figures",
+)  # fmt: skip
+
+
+class InputError(ValueError):
+    """Bad input: reported in one line, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        raise InputError(message)
+
+
+def parser() -> argparse.ArgumentParser:
+    """The command line; every option's help states its unit."""
+    p = _Parser(
+        prog="python -m pumptrack.solve",
+        description="Optimal pumping on a pump-track curve (Golembiewski et al., Section III). "
+        "Defaults reproduce the paper's problem.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    p.add_argument(
+        "--config",
+        type=Path,
+        help="TOML file with any of the options below "
+        "(keys as the long options with underscores); the command line wins",
+    )
+    g = p.add_argument_group("optimal control problem")
+    g.add_argument("--T", type=float, help="horizon T [s] (paper: 5)")
+    g.add_argument("--h", type=float, help="RK4 step and shooting interval h [s] (paper: 0.01)")
+    g.add_argument(
+        "--l-bounds",
+        type=float,
+        nargs=2,
+        metavar=("LO", "HI"),
+        help="bounds on the link length l [m] (paper: 0.27803 0.59559, from the measured data)",
+    )
+    g.add_argument(
+        "--u-bounds",
+        type=float,
+        nargs=2,
+        metavar=("LO", "HI"),
+        help="bounds on the input u = l'' [m/s^2] (paper: -8.6648 30.1478)",
+    )
+    g.add_argument(
+        "--q",
+        type=float,
+        nargs=4,
+        metavar=("QPHI", "QDPHI", "QL", "QDL"),
+        help="linear state weights of the cost int q^T x + u^2 dt; q_phi in 1/s "
+        "per rad, ... (paper: -65 -65 0 0)",
+    )
+    g.add_argument(
+        "--x0",
+        type=float,
+        nargs=4,
+        metavar=("PHI", "DPHI", "L", "DL"),
+        help="initial state: phi [rad], phi' [rad/s], l [m], l' [m/s] "
+        "(default: 0, pi/3, (l_min + l_max)/2, 0)",
+    )
+    g.add_argument("--hessian", choices=HESSIAN_MODES, help="IPOPT Hessian (default: exact)")
+    g.add_argument("--max-iter", type=int, help="IPOPT iteration limit (default: 3000)")
+    m = p.add_argument_group("model parameters (paper's Table I by default)")
+    m.add_argument("--m-b", type=float, help="bike mass [kg] (15)")
+    m.add_argument("--m-r", type=float, help="rider mass [kg] (80)")
+    m.add_argument("--g-grav", type=float, help="gravitational acceleration [m/s^2] (9.8067)")
+    m.add_argument("--R", type=float, help="torus centre to tube centre R [m] (3)")
+    m.add_argument("--r", type=float, help="tube radius r [m] (1)")
+    m.add_argument("--lam", type=float, help="stretch lambda of the torus along y [-] (3)")
+    o = p.add_argument_group("running and output")
+    o.add_argument(
+        "--backend",
+        choices=("native", "python"),
+        help="native C through CasADi externals, or CasADi SX of the generated "
+        "Python (default: native; falls back to python without a C compiler)",
+    )
+    o.add_argument("--out", type=Path, help="output folder (default: results)")
+    o.add_argument(
+        "--warm-start",
+        type=Path,
+        metavar="FILE",
+        help="initial guess from a previous trajectory.csv (default: the passive roll-out)",
+    )
+    o.add_argument("--quiet", action="store_true", default=None, help="no per-iteration progress")
+    o.add_argument(
+        "--no-figures",
+        dest="figures",
+        action="store_false",
+        default=None,
+        help="skip the figures and the report",
+    )
+    return p
+
+
+def _read_config(path: Path) -> dict:
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read config {path}: {exc}") from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"config {path} is not valid TOML: {exc}") from exc
+    unknown = sorted(set(data) - set(CONFIG_KEYS))
+    if unknown:
+        raise InputError(f"unknown config keys in {path}: {', '.join(unknown)}")
+    return data
+
+
+def options(argv: list[str] | None) -> dict:
+    """Merge defaults, --config and the command line into one dict of settings."""
+    args = vars(parser().parse_args(argv))
+    config = _read_config(args.pop("config")) if args.get("config") else {}
+    args.pop("config", None)
+    merged = {"backend": "native", "out": "results", "quiet": False, "figures": True}
+    merged.update(config)
+    merged.update({k: v for k, v in args.items() if v is not None})
+    return merged
+
+
+def settings_from(opts: dict) -> OcpSettings:
+    """OcpSettings from merged options; InputError on anything invalid."""
+    try:
+        params = Params(**{k: opts[k] for k in PARAM_NAMES if k in opts})
+        kwargs = {
+            k: opts[k]
+            for k in ("T", "h", "l_bounds", "u_bounds", "q", "x0", "hessian", "max_iter")
+            if k in opts
+        }
+        return OcpSettings(params=params, **kwargs)
+    except (TypeError, ValueError) as exc:
+        raise InputError(str(exc)) from exc
+
+
+def _fmt(value: float | None, digits: int = 3) -> str:
+    return "n/a" if value is None else f"{value:.{digits}f}"
+
+
+def table(summary: dict) -> str:
+    """The terminal table: the paper's figures beside ours."""
+    paper = summary["paper"]
+    rows = [
+        ("phi(T) [rad]", f"~{paper['phi_T']:.3f}", _fmt(summary["phi_T"])),
+        ("speed at t = 0 [m/s]", f"{paper['speed_0']:.2f}", _fmt(summary["speed_0"])),
+        ("Delta v, t = 0 -> 2.89 s [m/s]", f"{paper['delta_v']:.2f}", _fmt(summary["delta_v"])),
+    ]
+    for label, run in summary["passive"].items():
+        paper_value = f"{paper['passive_l_max_time']:.2f}" if label == "l_max" else "-"
+        rows.append((f"passive {label} to phi(T) [s]", paper_value, _fmt(run["time_to_phi_T"])))
+    rows += [
+        ("Delta t vs best passive [s]", f"{paper['delta_t']:.2f}", _fmt(summary["delta_t"])),
+        (
+            "lap-time reduction [%]",
+            f"{paper['lap_time_reduction_percent']:.2f}",
+            _fmt(summary["lap_time_reduction_percent"], 2),
+        ),
+    ]
+    width = max(len(r[0]) for r in rows)
+    lines = [f"{'quantity':<{width}}  {'paper':>8}  {'ours':>8}"]
+    lines += [f"{a:<{width}}  {b:>8}  {c:>8}" for a, b, c in rows]
+    lines.append(
+        f"IPOPT {summary['ipopt_status']} in {summary['ipopt_iterations']} iterations, "
+        f"{summary['solve_seconds']:.2f} s ({summary['backend']} backend), objective "
+        f"{summary['objective']:.4f}, best passive: {summary['passive_best']}"
+    )
+    return "\n".join(lines)
+
+
+def run(opts: dict, settings: OcpSettings) -> int:
+    """Solve, compare, write the files; the exit status."""
+    out = Path(opts["out"])
+    guess = None
+    if opts.get("warm_start"):
+        try:
+            guess = results.warm_start(Path(opts["warm_start"]), settings)
+        except ValueError as exc:
+            raise InputError(f"warm start: {exc}") from exc
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot create output folder {out}: {exc}") from exc
+    say = (lambda _: None) if opts["quiet"] else (lambda line: print(line, flush=True))
+    say(f"pumptrack: building the NLP (N = {settings.N}, backend {opts['backend']}) ...")
+    nlp = build_nlp(settings, opts["backend"], progress=None if opts["quiet"] else say)
+    say(
+        f"pumptrack: NLP built in {nlp.build_seconds:.2f} s on the {nlp.backend} backend; "
+        "solving with IPOPT"
+    )
+    result: OcpResult = solve(settings, guess=guess, nlp=nlp)
+    runs = passive.passive_runs(
+        settings.initial_state,
+        settings.l_bounds,
+        result.x[-1, 0],
+        settings.T,
+        settings.h,
+        settings.params,
+        result.backend,
+    )
+    summary = results.summarize(result, runs)
+    results.write_trajectory(out / "trajectory.csv", result)
+    results.write_summary(out / "summary.json", summary)
+    written = ["trajectory.csv", "summary.json"]
+    if opts["figures"] and result.success:
+        written += _figures_and_report(out, result, runs, summary)
+    print(table(summary))
+    print(f"wrote {', '.join(written)} to {out}/")
+    if not result.success:
+        print(
+            f"error: IPOPT did not succeed ({result.status}); the files hold the last "
+            "iterate and are not a result",
+            file=sys.stderr,
+        )
+        return 1
+    return 0
+
+
+def _figures_and_report(out: Path, result: OcpResult, runs, summary: dict) -> list[str]:
+    """Figures and report.md, when those modules are present (they import matplotlib)."""
+    from pumptrack import figures, report
+
+    names = figures.write_all(out, result, runs)
+    report.write(out, summary, names)
+    return [*names, "report.md"]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; see the module docstring for the exit status."""
+    start = time.perf_counter()
+    try:
+        opts = options(argv)
+        settings = settings_from(opts)
+        status = run(opts, settings)
+    except InputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if not opts["quiet"]:
+        print(f"pumptrack: done in {time.perf_counter() - start:.1f} s")
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main())
