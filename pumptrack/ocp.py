@@ -191,11 +191,13 @@ def build_nlp(
     backend: str = "native",
     progress: Callable[[str], None] | None = None,
     expand: bool | None = None,
+    solver_options: dict | None = None,
 ) -> Nlp:
     """Build the multiple-shooting NLP and its IPOPT solver.
 
     ``expand`` (SX expansion of the MX graph) defaults to True on the Python backend and must
-    stay False on the native one (external functions cannot be expanded).
+    stay False on the native one (external functions cannot be expanded). ``solver_options``
+    are merged into the nlpsol options (e.g. CasADi's ``jit``), "ipopt" entries included.
     """
     start = time.perf_counter()
     model = model_functions(settings.params, settings.h, backend)
@@ -228,6 +230,11 @@ def build_nlp(
             "hessian_approximation": settings.hessian,
         },
     }
+    for key, value in (solver_options or {}).items():
+        if key == "ipopt":
+            opts["ipopt"] = {**opts["ipopt"], **value}
+        else:
+            opts[key] = value
     callback = None if progress is None else _Progress(w.shape[0], defects.shape[0], progress)
     if callback is not None:
         opts["iteration_callback"] = callback

@@ -238,9 +238,9 @@ def run(opts: dict, settings: OcpSettings) -> int:
 
 def _figures_and_report(out: Path, result: OcpResult, runs, summary: dict) -> list[str]:
     """Figures and report.md, when those modules are present (they import matplotlib)."""
-    from pumptrack import figures, report
+    from pumptrack import plots, report
 
-    names = figures.write_all(out, result, runs)
+    names = plots.write_all(out, result, runs)
     report.write(out, summary, names)
     return [*names, "report.md"]
 
