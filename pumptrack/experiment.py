@@ -127,6 +127,27 @@ def _verdict(c: AccelerationComparison) -> str:
     )
 
 
+def smoothed_derivatives(
+    t_s: np.ndarray,
+    l_m: np.ndarray,
+    window_samples: int = SAVGOL_WINDOW_SAMPLES,
+    polyorder: int = SAVGOL_POLYORDER,
+) -> tuple[np.ndarray, np.ndarray]:
+    """l' [m/s] and l'' [m/s^2] of a uniformly sampled l(t) by Savitzky-Golay differentiation.
+
+    Smoothing is needed because double differencing amplifies the sample-to-sample noise.
+    """
+    t_s, l_m = (np.asarray(x, dtype=float) for x in (t_s, l_m))
+    if t_s.shape != l_m.shape or t_s.ndim != 1:
+        raise ValueError("t_s and l_m must be 1-D arrays of equal length")
+    step = np.diff(t_s)
+    dt_s = float(step.mean())
+    if not np.allclose(step, dt_s, rtol=1e-6, atol=1e-9):
+        raise ValueError("t_s must be uniformly sampled")
+    smooth = {"window_length": window_samples, "polyorder": polyorder, "delta": dt_s}
+    return savgol_filter(l_m, deriv=1, **smooth), savgol_filter(l_m, deriv=2, **smooth)
+
+
 def compare_a_with_l_ddot(
     t_s: np.ndarray,
     l_m: np.ndarray,
@@ -141,15 +162,9 @@ def compare_a_with_l_ddot(
     paper's data the answer to both is no; see the module docstring for the numbers.
     """
     t_s, l_m, a_m_per_s2 = (np.asarray(x, dtype=float) for x in (t_s, l_m, a_m_per_s2))
-    if not t_s.shape == l_m.shape == a_m_per_s2.shape or t_s.ndim != 1:
+    if a_m_per_s2.shape != t_s.shape:
         raise ValueError("t_s, l_m and a_m_per_s2 must be 1-D arrays of equal length")
-    step = np.diff(t_s)
-    dt_s = float(step.mean())
-    if not np.allclose(step, dt_s, rtol=1e-6, atol=1e-9):
-        raise ValueError("t_s must be uniformly sampled")
-    smooth = {"window_length": window_samples, "polyorder": polyorder, "delta": dt_s}
-    l_dot = savgol_filter(l_m, deriv=1, **smooth)
-    l_ddot = savgol_filter(l_m, deriv=2, **smooth)
+    l_dot, l_ddot = smoothed_derivatives(t_s, l_m, window_samples, polyorder)
     partial = AccelerationComparison(
         correlation=float(np.corrcoef(a_m_per_s2, l_ddot)[0, 1]),
         rms_difference_m_per_s2=float(np.sqrt(np.mean((a_m_per_s2 - l_ddot) ** 2))),

@@ -228,6 +228,8 @@ def build_nlp(
             "constr_viol_tol": settings.constr_viol_tol,
             "max_iter": settings.max_iter,
             "hessian_approximation": settings.hessian,
+            # IPOPT relaxes bounds by 1e-8 internally; report a point inside the real ones.
+            "honor_original_bounds": "yes",
         },
     }
     for key, value in (solver_options or {}).items():

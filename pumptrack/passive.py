@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from pumptrack import dynamics
 from pumptrack.params import Params
 from pumptrack.simulate import Trajectory, simulate
+
+if TYPE_CHECKING:
+    from pumptrack.ocp import OcpResult
 
 #: How much longer than the optimum's horizon a passive run may take before it counts as stalled.
 HORIZON_FACTOR = 4.0
@@ -54,6 +59,26 @@ def passive_runs(
         traj = simulate(start, np.zeros(n), h, params, backend)
         runs.append(PassiveRun(label, l0, time_to_reach(traj, phi_target), traj))
     return runs
+
+
+def runs_for(result: OcpResult) -> list[PassiveRun]:
+    """The passive runs an optimum is compared with: same x0, T, h, model, target phi(T)."""
+    s = result.settings
+    return passive_runs(
+        s.initial_state, s.l_bounds, float(result.x[-1, 0]), s.T, s.h, s.params, result.backend
+    )
+
+
+def relative_energy_drift(
+    traj: Trajectory, params: Params | None = None, backend: str = "native"
+) -> np.ndarray:
+    """(E(t) - E(0)) / |E(0)| of E = K + U along a run: zero for exact u = 0 dynamics.
+
+    With u = 0 and l' = 0 the link does no work, so what is left is the integrator's error.
+    """
+    kin = dynamics.kinematics(traj.x, params, backend)
+    energy = kin.kinetic + kin.potential
+    return (energy - energy[0]) / abs(energy[0])
 
 
 def lap_time_reduction_percent(runs: list[PassiveRun], T: float) -> float | None:

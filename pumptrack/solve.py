@@ -209,15 +209,7 @@ def run(opts: dict, settings: OcpSettings) -> int:
         "solving with IPOPT"
     )
     result: OcpResult = solve(settings, guess=guess, nlp=nlp)
-    runs = passive.passive_runs(
-        settings.initial_state,
-        settings.l_bounds,
-        result.x[-1, 0],
-        settings.T,
-        settings.h,
-        settings.params,
-        result.backend,
-    )
+    runs = passive.runs_for(result)
     summary = results.summarize(result, runs)
     results.write_trajectory(out / "trajectory.csv", result)
     results.write_summary(out / "summary.json", summary)

@@ -1,0 +1,52 @@
+"""The CasADi functions: native externals against CasADi's AD of the SX fallback."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from pumptrack import Params
+from pumptrack.casadi_model import model_functions
+from pumptrack.simulate import simulate
+
+PARAM_SETS = [Params(), Params(m_b=9, m_r=55, g_grav=9.81, R=4, r=1.5, lam=1.5)]
+
+
+def _derivative_function(fn: ca.Function) -> ca.Function:
+    """(x, u, lam) -> (y, dy/dz, d2(lam^T y)/dz2) with z = (x, u), by CasADi AD over fn."""
+    x, u, lam = ca.MX.sym("x", 4), ca.MX.sym("u"), ca.MX.sym("lam", 4)
+    y = fn(x, u)
+    z = ca.vertcat(x, u)
+    hess = ca.hessian(ca.dot(lam, y), z)[0]
+    return ca.Function("d", [x, u, lam], [y, ca.jacobian(y, z), hess])
+
+
+@pytest.mark.parametrize("params", PARAM_SETS)
+@pytest.mark.parametrize("which", ["ode", "step"])
+def test_native_derivatives_match_casadi_ad(params: Params, which: str) -> None:
+    native = _derivative_function(getattr(model_functions(params, 0.01, "native"), which))
+    python = _derivative_function(getattr(model_functions(params, 0.01, "python"), which))
+    rng = np.random.default_rng(3)
+    for _ in range(100):
+        args = (
+            rng.uniform([0, -3, 0.2, -2], [2 * np.pi, 3, 0.7, 2]),
+            rng.uniform(-10, 30),
+            rng.normal(size=4),
+        )
+        for got, want in zip(native(*args), python(*args), strict=True):
+            got, want = np.array(got), np.array(want)
+            assert np.max(np.abs(got - want)) <= 1e-10 * np.max(np.abs(want))
+
+
+def test_step_matches_simulate_and_backends_are_reported() -> None:
+    native = model_functions(h=0.02)
+    assert native.backend == "native" and native.h == 0.02
+    x0, u = np.array([0.3, 1.2, 0.5, 0.1]), 4.0
+    traj = simulate(x0, [u], h=0.02)
+    np.testing.assert_allclose(np.array(native.step(x0, u)).ravel(), traj.x[1], rtol=1e-14)
+
+
+def test_rejects_bad_step() -> None:
+    with pytest.raises(ValueError, match="step size h must be positive"):
+        model_functions(h=-0.01)

@@ -1,0 +1,126 @@
+"""The paper's OCP: a verified optimum on both backends, and the passive comparison."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from pumptrack import ocp, passive
+from pumptrack.casadi_model import model_functions
+from pumptrack.ocp import OcpResult, OcpSettings
+from pumptrack.simulate import simulate
+
+
+@pytest.fixture(scope="module")
+def native() -> OcpResult:
+    return ocp.solve(OcpSettings(), backend="native")
+
+
+@pytest.fixture(scope="module")
+def python() -> OcpResult:
+    return ocp.solve(OcpSettings(), backend="python")
+
+
+def test_solves_the_paper_problem(native: OcpResult) -> None:
+    assert native.status == "Solve_Succeeded" and native.success
+    assert native.backend == "native"
+    assert native.x.shape == (501, 4) and native.u.shape == (500,)
+    np.testing.assert_array_equal(native.x[0], OcpSettings().initial_state)
+
+
+def test_continuity_defects_are_below_1e_8(native: OcpResult) -> None:
+    step = model_functions(native.settings.params, native.settings.h).step.map(native.u.size)
+    predicted = np.array(step(native.x[:-1].T, native.u[None, :])).T
+    assert np.max(np.abs(native.x[1:] - predicted)) <= 1e-8
+    assert native.max_defect <= 1e-8
+
+
+def test_replaying_u_reproduces_the_states(native: OcpResult) -> None:
+    replay = simulate(native.settings.initial_state, native.u, native.settings.h)
+    assert np.max(np.abs(replay.x - native.x)) <= 1e-8
+
+
+def test_bounds_hold(native: OcpResult) -> None:
+    s = native.settings
+    assert np.all(native.x[:, 2] >= s.l_bounds[0]) and np.all(native.x[:, 2] <= s.l_bounds[1])
+    assert np.all(native.u >= s.u_bounds[0]) and np.all(native.u <= s.u_bounds[1])
+    # The optimum pumps: it uses both l bounds (the paper's Fig. (b)).
+    assert np.isclose(native.x[:, 2].min(), s.l_bounds[0], atol=1e-6)
+    assert np.isclose(native.x[:, 2].max(), s.l_bounds[1], atol=1e-6)
+
+
+def test_native_and_fallback_reach_the_same_optimum(native: OcpResult, python: OcpResult) -> None:
+    assert python.backend == "python" and python.status == "Solve_Succeeded"
+    assert abs(native.objective - python.objective) <= 1e-6 * abs(python.objective)
+    assert np.max(np.abs(native.x - python.x)) < 1e-5
+
+
+def test_objective_is_the_documented_discretisation(native: OcpResult) -> None:
+    s, x, u = native.settings, native.x, native.u
+    q = np.array(s.q)
+    cost = s.h * (np.sum((x[:-1] + x[1:]) / 2 @ q) + np.sum(u**2))
+    assert cost == pytest.approx(native.objective, rel=1e-12)
+
+
+def test_passive_runs_never_beat_the_optimum(native: OcpResult) -> None:
+    s = native.settings
+    runs = passive.passive_runs(s.initial_state, s.l_bounds, native.x[-1, 0], s.T, s.h)
+    assert [r.label for r in runs] == ["l_min", "l_mid", "l_max"]
+    for run in runs:
+        assert run.time_to_phi_T is not None and run.time_to_phi_T > s.T
+        assert np.all(run.trajectory.x[:, 2] == run.l0)  # u = 0 keeps l constant
+    reduction = passive.lap_time_reduction_percent(runs, s.T)
+    best = min(r.time_to_phi_T for r in runs)
+    assert reduction == pytest.approx(100 * (best - s.T) / best)
+
+
+def test_time_to_reach_interpolates() -> None:
+    traj = simulate([0.0, 1.0, 0.4, 0.0], np.zeros(100), 0.01)
+    target = 0.5 * (traj.x[10, 0] + traj.x[11, 0])
+    assert passive.time_to_reach(traj, target) == pytest.approx(0.105, abs=1e-4)
+    assert passive.time_to_reach(traj, 1e3) is None
+
+
+def test_hessian_and_jacobian_are_native_externals() -> None:
+    nlp = ocp.build_nlp(OcpSettings(T=0.2), backend="native")
+    for name in ("nlp_jac_g", "nlp_hess_l"):
+        used = nlp.solver.get_function(name).find_functions()
+        assert {f.class_name() for f in used} <= {"External", "MXFunction", "Map"}
+    hess_externals = {
+        f.name()
+        for f in nlp.solver.get_function("nlp_hess_l").find_functions()
+        if f.class_name() == "External"
+    }
+    assert hess_externals == {"jac_pt_rk4", "jac_jac_pt_rk4"}
+
+
+def test_limited_memory_hessian_reaches_the_optimum(native: OcpResult) -> None:
+    lbfgs = ocp.solve(OcpSettings(hessian="limited-memory", max_iter=3000))
+    assert lbfgs.success
+    assert lbfgs.objective == pytest.approx(native.objective, rel=1e-5)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"T": 5.005}, "not a whole multiple"),
+        ({"h": 0.0}, "h must be positive"),
+        ({"T": -1.0}, "T must be positive"),
+        ({"l_bounds": (0.6, 0.3)}, "l_bounds are inverted or empty"),
+        ({"u_bounds": (1.0, 1.0)}, "u_bounds are inverted or empty"),
+        ({"x0": (0, 1, 0.9, 0)}, "outside the l bounds"),
+        ({"q": (1, 2, 3)}, "q must be 4 finite weights"),
+        ({"hessian": "bfgs"}, "hessian must be one of"),
+    ],
+)
+def test_settings_are_validated(kwargs: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        OcpSettings(**kwargs)
+
+
+def test_default_initial_state_is_the_bound_midpoint() -> None:
+    s = OcpSettings()
+    assert s.initial_state == (0.0, math.pi / 3, (0.278028432325324 + 0.595589962783839) / 2, 0.0)
+    assert s.N == 500

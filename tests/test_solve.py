@@ -1,0 +1,137 @@
+"""``python -m pumptrack.solve``: files, summary, configuration and bad input."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from pumptrack import solve
+from pumptrack.sources import REPO
+
+SUMMARY_KEYS = {
+    "phi_T", "speed_0", "speed_2_89", "delta_v", "objective", "ipopt_status",
+    "ipopt_iterations", "solve_seconds", "backend", "passive", "lap_time_reduction_percent",
+    "settings",
+}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def paper_run(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("paper")
+    assert solve.main(["--quiet", "--no-figures", "--out", str(out)]) == 0
+    return out
+
+
+def test_summary_has_the_documented_keys(paper_run: Path) -> None:
+    summary = json.loads((paper_run / "summary.json").read_text())
+    assert SUMMARY_KEYS <= set(summary)
+    assert summary["ipopt_status"] == "Solve_Succeeded"
+    assert set(summary["passive"]) == {"l_min", "l_mid", "l_max"}
+    for run in summary["passive"].values():
+        assert set(run) == {"l0", "time_to_phi_T"}
+    assert summary["delta_v"] == pytest.approx(summary["speed_2_89"] - summary["speed_0"])
+    assert summary["settings"]["T"] == 5.0 and summary["settings"]["N"] == 500
+    assert summary["settings"]["params"]["m_r"] == 80.0
+
+
+def test_trajectory_csv(paper_run: Path) -> None:
+    with (paper_run / "trajectory.csv").open() as f:
+        rows = list(csv.reader(f))
+    assert rows[0] == ["t", "phi", "dphi", "l", "dl", "u", "speed"]
+    assert len(rows) == 502
+    assert rows[-1][5] == "" and all(r[5] != "" for r in rows[1:-1])
+    assert float(rows[1][6]) == pytest.approx(9.42477796, abs=1e-7)
+    summary = json.loads((paper_run / "summary.json").read_text())
+    assert float(rows[-1][1]) == summary["phi_T"]
+
+
+def test_warm_start_from_another_solution_reaches_the_same_optimum(
+    paper_run: Path, tmp_path: Path
+) -> None:
+    heavier = tmp_path / "heavier"
+    assert solve.main(["--quiet", "--no-figures", "--m-r", "90", "--out", str(heavier)]) == 0
+    code = solve.main([
+        "--quiet", "--no-figures", "--out", str(tmp_path / "warm"),
+        "--warm-start", str(heavier / "trajectory.csv"),
+    ])  # fmt: skip
+    assert code == 0
+    cold = json.loads((paper_run / "summary.json").read_text())
+    warm = json.loads((tmp_path / "warm" / "summary.json").read_text())
+    other = json.loads((heavier / "summary.json").read_text())
+    assert warm["objective"] == pytest.approx(cold["objective"], rel=1e-8)
+    assert abs(other["objective"] - cold["objective"]) > 1.0  # the guess was not the answer
+
+
+def test_warm_start_shorter_than_the_horizon(paper_run: Path, tmp_path: Path, capsys) -> None:
+    args = ["--T", "6", "--warm-start", str(paper_run / "trajectory.csv"), "--out", str(tmp_path)]
+    assert solve.main(args) == 2
+    assert "ends at t = 5.0 s, before T = 6.0 s" in capsys.readouterr().err
+
+
+def test_config_file_and_command_line(tmp_path: Path) -> None:
+    config = tmp_path / "c.toml"
+    config.write_text('T = 1.0\nh = 0.02\nm_r = 70.0\nl_bounds = [0.3, 0.6]\nbackend = "native"\n')
+    code = solve.main(["--quiet", "--no-figures", "--config", str(config), "--out",
+                       str(tmp_path / "o"), "--h", "0.01"])  # fmt: skip
+    assert code == 0
+    settings = json.loads((tmp_path / "o" / "summary.json").read_text())["settings"]
+    assert settings["T"] == 1.0 and settings["h"] == 0.01 and settings["N"] == 100
+    assert settings["params"]["m_r"] == 70.0 and settings["l_bounds"] == [0.3, 0.6]
+
+
+def test_ipopt_failure_exits_nonzero_and_says_so(tmp_path: Path, capsys) -> None:
+    code = solve.main(["--quiet", "--no-figures", "--max-iter", "3", "--out", str(tmp_path)])
+    assert code == 1
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["ipopt_status"] == "Maximum_Iterations_Exceeded"
+    assert summary["ipopt_success"] is False
+    assert "IPOPT did not succeed (Maximum_Iterations_Exceeded)" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--l-bounds", "0.6", "0.3"], "l_bounds are inverted or empty"),
+        (["--u-bounds", "5", "-5"], "u_bounds are inverted or empty"),
+        (["--x0", "0", "1", "0.9", "0"], "outside the l bounds"),
+        (["--T", "5.003"], "not a whole multiple of h"),
+        (["--h", "0"], "h must be positive"),
+        (["--T", "-5"], "T must be positive"),
+        (["--m-r", "-80"], "parameter m_r must be positive"),
+        (["--warm-start", "/nonexistent/trajectory.csv"], "warm start: cannot read"),
+        (["--T", "abc"], "invalid float value"),
+        (["--backend", "gpu"], "invalid choice"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(args, message, tmp_path: Path, capsys) -> None:
+    out = tmp_path / "out"
+    assert solve.main([*args, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: ") and message in err and "\n" not in err
+    assert not out.exists()
+
+
+def test_unknown_config_key(tmp_path: Path, capsys) -> None:
+    config = tmp_path / "c.toml"
+    config.write_text("T = 5.0\nhorizon = 3\n")
+    assert solve.main(["--config", str(config), "--out", str(tmp_path / "o")]) == 2
+    assert "unknown config keys" in capsys.readouterr().err and "horizon" in config.read_text()
+
+
+def test_bad_warm_start_file(tmp_path: Path, capsys) -> None:
+    bad = tmp_path / "bad.csv"
+    bad.write_text("a,b\n1,2\n")
+    assert solve.main(["--warm-start", str(bad), "--out", str(tmp_path / "o")]) == 2
+    assert "is not a trajectory.csv" in capsys.readouterr().err
+
+
+def test_help_explains_units() -> None:
+    proc = subprocess.run([sys.executable, "-m", "pumptrack.solve", "--help"], cwd=REPO,
+                          capture_output=True, text=True, check=True)  # fmt: skip
+    for text in ("[s]", "[m]", "[m/s^2]", "[kg]", "--warm-start", "--config", "--backend"):
+        assert text in proc.stdout
