@@ -1,8 +1,9 @@
 """What a solve reports: the summary numbers, and the result files a user opens.
 
 ``trajectory.csv`` has columns ``t,phi,dphi,l,dl,u,speed`` (SI units, u empty on the last row,
-speed the bike's |dx^b/dt|); ``summary.json`` holds the paper's quantities, IPOPT's account and
-every setting used.
+speed the bike's |dx^b/dt|); ``summary.json`` holds the paper's quantities, IPOPT's account,
+the energy drift of the passive runs and every setting used. ``load_result`` reads both back
+into an OcpResult, so that figures and report can be redrawn without solving again.
 """
 
 from __future__ import annotations
@@ -16,7 +17,8 @@ import numpy as np
 
 from pumptrack import dynamics
 from pumptrack.ocp import OcpResult, OcpSettings
-from pumptrack.passive import PassiveRun, lap_time_reduction_percent
+from pumptrack.params import Params
+from pumptrack.passive import PassiveRun, lap_time_reduction_percent, relative_energy_drift
 
 #: Where the paper compares the speed gain [s] (Section III-C).
 T_COMPARE = 2.89
@@ -39,6 +41,11 @@ def speed_at(t: np.ndarray, speed: np.ndarray, when: float) -> float:
     return float(np.interp(when, t, speed))
 
 
+def _max_drift(run: PassiveRun, params: Params, backend: str) -> float:
+    """Largest |relative drift of K + U| along a passive run."""
+    return float(np.max(np.abs(relative_energy_drift(run.trajectory, params, backend))))
+
+
 def summarize(result: OcpResult, runs: list[PassiveRun]) -> dict:
     """The summary.json content."""
     s = result.settings
@@ -48,6 +55,7 @@ def summarize(result: OcpResult, runs: list[PassiveRun]) -> dict:
     passive = {r.label: {"l0": r.l0, "time_to_phi_T": r.time_to_phi_T} for r in runs}
     arrived = [r for r in runs if r.time_to_phi_T is not None]
     best = min(arrived, key=lambda r: r.time_to_phi_T) if arrived else None
+    drift = {r.label: _max_drift(r, s.params, result.backend) for r in runs}
     return {
         "phi_T": float(result.x[-1, 0]),
         "speed_0": speed_0,
@@ -66,6 +74,10 @@ def summarize(result: OcpResult, runs: list[PassiveRun]) -> dict:
         "passive_best_time": None if best is None else best.time_to_phi_T,
         "delta_t": None if best is None else best.time_to_phi_T - s.T,
         "lap_time_reduction_percent": lap_time_reduction_percent(runs, s.T),
+        "passive_energy_drift": {
+            "duration_seconds": max(float(r.trajectory.t[-1]) for r in runs),
+            "max_relative": drift,
+        },
         "nlp_timings_seconds": result.timings,
         "settings": s.as_dict(),
         "paper": PAPER,
@@ -120,3 +132,47 @@ def warm_start(path: Path, settings: OcpSettings) -> tuple[np.ndarray, np.ndarra
     xg = np.stack([np.interp(grid, t, x[:, i]) for i in range(4)], axis=1)
     ug = np.interp(grid[:-1], t[:-1], u)
     return xg, ug
+
+
+def read_summary(path: Path) -> dict:
+    """A summary.json as a dict; ValueError if it cannot be read or is not a summary."""
+    try:
+        summary = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"cannot read {path}: {exc}") from exc
+    if not isinstance(summary, dict) or "settings" not in summary:
+        raise ValueError(f"{path} is not a pumptrack summary.json (no 'settings')")
+    return summary
+
+
+def settings_from_dict(d: dict) -> OcpSettings:
+    """OcpSettings from its ``as_dict`` form (summary["settings"]); the derived N is ignored."""
+    kwargs = {k: v for k, v in d.items() if k not in ("N", "params")}
+    return OcpSettings(params=Params(**d["params"]), **kwargs)
+
+
+def load_result(folder: Path) -> OcpResult:
+    """The OcpResult of a results folder, from its summary.json and trajectory.csv."""
+    summary = read_summary(folder / "summary.json")
+    t, x, u = read_trajectory(folder / "trajectory.csv")
+    try:
+        settings = settings_from_dict(summary["settings"])
+        if t.shape[0] != settings.N + 1:
+            raise ValueError(f"trajectory.csv has {t.shape[0]} rows, N + 1 = {settings.N + 1}")
+        return OcpResult(
+            t=t,
+            x=x,
+            u=u,
+            objective=summary["objective"],
+            status=summary["ipopt_status"],
+            success=summary["ipopt_success"],
+            iterations=summary["ipopt_iterations"],
+            solve_seconds=summary["solve_seconds"],
+            build_seconds=summary["build_seconds"],
+            backend=summary["backend"],
+            max_defect=summary["max_defect"],
+            timings=summary["nlp_timings_seconds"],
+            settings=settings,
+        )
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ValueError(f"{folder / 'summary.json'}: missing or invalid entry ({exc})") from exc
