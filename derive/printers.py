@@ -14,21 +14,18 @@ from sympy.printing.pycode import PythonCodePrinter
 MAX_UNROLLED_POWER = 4
 
 
-def _unrolled(base: str, n: int) -> str:
-    return "*".join([base] * n)
+class _DoubleArithmetic:
+    """Printing shared by both targets; ``SQRT`` names the square root in the target."""
 
+    SQRT = "sqrt"
 
-class CPrinter(C99CodePrinter):
-    """C99 printer: x**n as products, 1/x**n as a division, reals as 17-digit literals."""
-
-    def _print_Pow(self, expr: sp.Pow) -> str:
+    def _print_Pow(self, expr: sp.Pow, rational: bool = False) -> str:
         base, exp = expr.args
         if exp.is_Integer and 0 < abs(int(exp)) <= MAX_UNROLLED_POWER:
-            b = self.parenthesize(base, 100)
-            prod = _unrolled(b, abs(int(exp)))
+            prod = "*".join([self.parenthesize(base, 100)] * abs(int(exp)))
             return f"({prod})" if exp > 0 else f"(1.0/({prod}))"
         if exp == sp.Rational(1, 2):
-            return f"sqrt({self._print(base)})"
+            return f"{self.SQRT}({self._print(base)})"
         return super()._print_Pow(expr)
 
     def _print_Rational(self, expr: sp.Rational) -> str:
@@ -41,12 +38,17 @@ class CPrinter(C99CodePrinter):
         return repr(float(sp.pi))
 
 
-class NamespacePrinter(PythonCodePrinter):
+class CPrinter(_DoubleArithmetic, C99CodePrinter):
+    """C99 printer: x**n as products, 1/x**n as a division, reals as 17-digit literals."""
+
+
+class NamespacePrinter(_DoubleArithmetic, PythonCodePrinter):
     """Python printer whose math functions come from a namespace argument ``ns``.
 
     The same generated code then runs on NumPy arrays (ns = numpy) and on CasADi SX (ns = casadi).
     """
 
+    SQRT = "ns.sqrt"
     _FUNCS = {"sin": "sin", "cos": "cos", "Abs": "fabs", "sqrt": "sqrt"}
 
     def _print_Function(self, expr: sp.Function) -> str:
@@ -56,21 +58,3 @@ class NamespacePrinter(PythonCodePrinter):
         return f"ns.{self._FUNCS[name]}({', '.join(self._print(a) for a in expr.args)})"
 
     _print_sin = _print_cos = _print_Abs = _print_Function
-
-    def _print_Pow(self, expr: sp.Pow, rational: bool = False) -> str:
-        base, exp = expr.args
-        if exp.is_Integer and 0 < abs(int(exp)) <= MAX_UNROLLED_POWER:
-            prod = _unrolled(self.parenthesize(base, 100), abs(int(exp)))
-            return f"({prod})" if exp > 0 else f"(1.0/({prod}))"
-        if exp == sp.Rational(1, 2):
-            return f"ns.sqrt({self._print(base)})"
-        return f"{self.parenthesize(base, 100)}**{self._print(exp)}"
-
-    def _print_Rational(self, expr: sp.Rational) -> str:
-        return f"({float(expr.p)!r}/{float(expr.q)!r})"
-
-    def _print_Integer(self, expr: sp.Integer) -> str:
-        return f"{float(expr)!r}"
-
-    def _print_Pi(self, expr: sp.Expr) -> str:
-        return repr(float(sp.pi))

@@ -18,3 +18,14 @@ def eom() -> EquationsOfMotion:
 def kernels(eom: EquationsOfMotion) -> list[Kernel]:
     """The emitted kernels, before CSE."""
     return build_kernels(eom)
+
+
+def native_available() -> bool:
+    """True when the native library builds and loads here."""
+    from pumptrack import native
+
+    return native.library() is not None
+
+
+#: For tests whose point is the native library (skipped on the Python fallback).
+needs_native = pytest.mark.skipif(not native_available(), reason="native library unavailable")

@@ -9,6 +9,7 @@ import pytest
 from pumptrack import Params
 from pumptrack.casadi_model import model_functions
 from pumptrack.simulate import simulate
+from tests.conftest import needs_native
 
 PARAM_SETS = [Params(), Params(m_b=9, m_r=55, g_grav=9.81, R=4, r=1.5, lam=1.5)]
 
@@ -22,6 +23,7 @@ def _derivative_function(fn: ca.Function) -> ca.Function:
     return ca.Function("d", [x, u, lam], [y, ca.jacobian(y, z), hess])
 
 
+@needs_native
 @pytest.mark.parametrize("params", PARAM_SETS)
 @pytest.mark.parametrize("which", ["ode", "step"])
 def test_native_derivatives_match_casadi_ad(params: Params, which: str) -> None:
@@ -39,6 +41,7 @@ def test_native_derivatives_match_casadi_ad(params: Params, which: str) -> None:
             assert np.max(np.abs(got - want)) <= 1e-10 * np.max(np.abs(want))
 
 
+@needs_native
 def test_step_matches_simulate_and_backends_are_reported() -> None:
     native = model_functions(h=0.02)
     assert native.backend == "native" and native.h == 0.02

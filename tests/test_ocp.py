@@ -11,6 +11,7 @@ from pumptrack import ocp, passive
 from pumptrack.casadi_model import model_functions
 from pumptrack.ocp import OcpResult, OcpSettings
 from pumptrack.simulate import simulate
+from tests.conftest import native_available, needs_native
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +26,6 @@ def python() -> OcpResult:
 
 def test_solves_the_paper_problem(native: OcpResult) -> None:
     assert native.status == "Solve_Succeeded" and native.success
-    assert native.backend == "native"
     assert native.x.shape == (501, 4) and native.u.shape == (500,)
     np.testing.assert_array_equal(native.x[0], OcpSettings().initial_state)
 
@@ -53,6 +53,7 @@ def test_bounds_hold(native: OcpResult) -> None:
 
 def test_native_and_fallback_reach_the_same_optimum(native: OcpResult, python: OcpResult) -> None:
     assert python.backend == "python" and python.status == "Solve_Succeeded"
+    assert native.backend == ("native" if native_available() else "python")
     assert abs(native.objective - python.objective) <= 1e-6 * abs(python.objective)
     assert np.max(np.abs(native.x - python.x)) < 1e-5
 
@@ -83,6 +84,7 @@ def test_time_to_reach_interpolates() -> None:
     assert passive.time_to_reach(traj, 1e3) is None
 
 
+@needs_native
 def test_hessian_and_jacobian_are_native_externals() -> None:
     nlp = ocp.build_nlp(OcpSettings(T=0.2), backend="native")
     for name in ("nlp_jac_g", "nlp_hess_l"):
