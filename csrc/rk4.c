@@ -19,18 +19,25 @@ typedef struct {
  * Only row 1 of f (phi'') is nonlinear; rows 0, 2, 3 copy w[1], w[3], w[4]. */
 static void stage(int order, const jet *w, const double *p, jet *k)
 {
-    double o[PT_N_OUT_phidd_hess];
-    double grad[NZ];
+    double o[PT_N_OUT_rhs_jac > PT_N_OUT_phidd_hess ? PT_N_OUT_rhs_jac : PT_N_OUT_phidd_hess];
+    double acc, grad[NZ];
     double hess[NZ][NZ];
     if (order == 0) {
         pt_rhs(w->v, p, o);
         memcpy(k->v, o, NX * sizeof(double));
         return;
     }
-    pt_phidd_hess(w->v, p, o); /* value, gradient, packed lower-triangular Hessian */
-    for (int a = 0; a < NZ; ++a) grad[a] = o[1 + a];
-    for (int i = 0, n = 0; i < NZ; ++i)
-        for (int j = 0; j <= i; ++j, ++n) hess[i][j] = hess[j][i] = o[1 + NZ + n];
+    if (order == 1) { /* f and df/dz (4x5 row-major): phi'' and its gradient are row 1 */
+        pt_rhs_jac(w->v, p, o);
+        acc = o[1];
+        memcpy(grad, o + NX + NZ, sizeof grad);
+    } else { /* value, gradient, packed lower-triangular Hessian */
+        pt_phidd_hess(w->v, p, o);
+        acc = o[0];
+        memcpy(grad, o + 1, sizeof grad);
+        for (int i = 0, n = 0; i < NZ; ++i)
+            for (int j = 0; j <= i; ++j, ++n) hess[i][j] = hess[j][i] = o[1 + NZ + n];
+    }
     static const int copied[NX] = {1, -1, 3, 4}; /* which w a linear row copies */
     for (int i = 0; i < NX; ++i) {
         if (copied[i] >= 0) {
@@ -40,7 +47,7 @@ static void stage(int order, const jet *w, const double *p, jet *k)
             if (order > 1) memcpy(k->dd[i], w->dd[c], sizeof k->dd[i]);
             continue;
         }
-        k->v[i] = o[0];
+        k->v[i] = acc;
         for (int a = 0; a < NZ; ++a) {
             double s = 0.0;
             for (int j = 0; j < NZ; ++j) s += grad[j] * w->d[j][a];

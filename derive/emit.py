@@ -59,7 +59,9 @@ def count_ops(exprs: list[sp.Expr]) -> dict[str, int]:
 def apply_cse(kernel: Kernel) -> CseKernel:
     """Common-subexpression elimination over all outputs of one kernel."""
     outputs = list(kernel.outputs)
-    temporaries, reduced = sp.cse(outputs, symbols=sp.numbered_symbols("t"), order="canonical")
+    temporaries, reduced = sp.cse(
+        outputs, symbols=sp.numbered_symbols("t"), optimizations="basic", order="canonical"
+    )
     return CseKernel(
         kernel=kernel,
         temporaries=temporaries,

@@ -190,13 +190,14 @@ def build_nlp(
     settings: OcpSettings,
     backend: str = "native",
     progress: Callable[[str], None] | None = None,
-    expand: bool | None = None,
+    expand: bool = False,
     solver_options: dict | None = None,
 ) -> Nlp:
     """Build the multiple-shooting NLP and its IPOPT solver.
 
-    ``expand`` (SX expansion of the MX graph) defaults to True on the Python backend and must
-    stay False on the native one (external functions cannot be expanded). ``solver_options``
+    ``expand`` (SX expansion of the MX graph) defaults to False: on the Python backend the
+    expanded graph takes ~15 s to build for a ~2x faster solve, and external functions (the
+    native backend) cannot be expanded at all. ``solver_options``
     are merged into the nlpsol options (e.g. CasADi's ``jit``), "ipopt" entries included.
     """
     start = time.perf_counter()
@@ -219,7 +220,7 @@ def build_nlp(
     ubw = np.concatenate([ubx.reshape(-1), np.full(n, settings.u_bounds[1])])
 
     opts: dict = {
-        "expand": (model.backend == "python") if expand is None else expand,
+        "expand": bool(expand),
         "print_time": False,
         "ipopt": {
             "print_level": 0,
