@@ -1,19 +1,22 @@
 /* CasADi external-function interface (casadi.external(name, library)) to the model.
  *
- * Two functions, each with its first and second derivatives, so that IPOPT's exact Hessian
- * runs entirely on this code:
- *   pt_ode(x[4], u, p[6])         -> xdot[4]   continuous dynamics x' = f(x, u; p)
- *   pt_rk4(x[4], u, c[7])         -> x_next[4] one RK4 step, c = (p[6], h)
- * plus jac_<name> and jac_jac_<name> in CasADi's full-Jacobian convention: jac_F takes
- * (inputs..., nominal outputs...) and returns one block per (output, input) pair,
- * output-major, block (o, i) of shape numel(o) x numel(i); jac_jac_F is the same rule applied
- * to jac_F. Blocks are dense column-major; a block with respect to a nominal output is
- * structurally empty, as in CasADi's own generated code.
+ * Two functions, each with the derivatives IPOPT's exact Hessian needs, all computed here:
+ *   pt_ode(x[4], u, p[6])   -> y[4]  continuous dynamics x' = f(x, u; p)
+ *   pt_rk4(x[4], u, c[7])   -> y[4]  one RK4 step, c = (p[6], h)
+ * Each comes in five levels, CasADi's naming:
+ *   F            the function
+ *   jac_F        its Jacobian          (used for the constraint Jacobian)
+ *   jac_jac_F    the Jacobian of jac_F
+ *   adj1_F       reverse mode, J^T adj_y (used for the gradient of the Lagrangian)
+ *   jac_adj1_F   the Jacobian of adj1_F: sum_i adj_y[i] d2y_i/dz2 and J^T (the Hessian)
+ * A Jacobian level takes (inputs..., nominal outputs...) and returns one block per (output,
+ * input) pair, output-major, block (o, i) of shape numel(o) x numel(i), dense column-major.
+ * Blocks with respect to nominal outputs and the constant input are structurally empty.
  *
  * The third input (parameters, step) is constant data: <name>_diff_in says it is not
- * differentiable and its derivative blocks are structurally empty. pumptrack always feeds it
- * numeric constants (pumptrack/casadi_model.py).
+ * differentiable. pumptrack feeds it numeric constants (pumptrack/casadi_model.py).
  */
+#include <stdio.h>
 #include <string.h>
 
 #include "pumptrack_api.h"
@@ -24,7 +27,12 @@ typedef double casadi_real;
 
 #define NX 4
 #define NZ 5
+#define MAX_IN 8
+#define MAX_OUT 15
+#define MAX_C 7
 #define EXPORT __attribute__((visibility("default")))
+
+/* ------------------------------------------------------------------ the numerics */
 
 /* y = F(x, u, c) and, by order, J = dy/dz (4x5 row-major), H = d2y/dz2 (4x5x5), z = (x, u). */
 typedef void (*pt_eval_fn)(int order, const double *x, double u, const double *c, double *y,
@@ -35,16 +43,10 @@ static void ode_eval(int order, const double *x, double u, const double *c, doub
 {
     double z[NZ] = {x[0], x[1], x[2], x[3], u};
     double o[PT_N_OUT_rhs_jac > PT_N_OUT_phidd_hess ? PT_N_OUT_rhs_jac : PT_N_OUT_phidd_hess];
-    if (order == 0) {
-        pt_rhs(z, c, y);
-        return;
-    }
-    if (order == 1) {
-        pt_rhs_jac(z, c, o);
-        memcpy(y, o, NX * sizeof(double));
-        memcpy(J, o + NX, NX * NZ * sizeof(double));
-        return;
-    }
+    pt_rhs_jac(z, c, o);
+    memcpy(y, o, NX * sizeof(double));
+    memcpy(J, o + NX, NX * NZ * sizeof(double));
+    if (order < 2) return;
     pt_phidd_hess(z, c, o); /* only row 1 (phi'') of f is nonlinear */
     memset(H, 0, NX * NZ * NZ * sizeof(double));
     for (int i = 0, n = 0; i < NZ; ++i)
@@ -58,163 +60,228 @@ static void rk4_eval(int order, const double *x, double u, const double *c, doub
     pt_rk4_step(order, x, u, c, c[6], y, J, H);
 }
 
-/* Sparsity {nrow, ncol, colind[ncol + 1], row[nnz]}; {nrow, ncol, 1} is CasADi's dense
- * shortcut. An empty block lists ncol + 1 zero column offsets (trailing zeros are unread). */
-#define DENSE(nr, nc) {nr, nc, 1}
-#define EMPTY(nr, nc) {nr, nc, 0, 0, 0, 0, 0, 0, 0, 0}
+/* ------------------------------------------------------------------ the signatures */
+
+typedef struct {
+    char name[32];
+    int nrow, ncol;
+    int dense; /* 0: structurally empty */
+    int diff;  /* differentiable input (x, u, adjoint seed) */
+    casadi_int sp[2 + MAX_C + 1];
+} pt_block;
+
+typedef struct {
+    int n_in, n_out;
+    pt_block in[MAX_IN], out[MAX_OUT];
+} pt_level;
+
+enum { F_LEVEL, JAC, JAC_JAC, ADJ1, JAC_ADJ1, N_LEVELS };
 
 typedef struct {
     pt_eval_fn eval;
-    int n_c;                          /* length of the constant input */
-    const casadi_int *sp_c;           /* the constant input, dense */
-    const casadi_int *sp_jac_c;       /* d y / d c: empty 4 x n_c */
-    const casadi_int *sp_jj_y_c;      /* d2 y / dx dc etc.: empty (4 numel) x n_c */
-    const casadi_int *sp_jj_x_c;      /* empty 16 x n_c */
-    const casadi_int *sp_jj_c[4];     /* blocks of d(dy/dc): empty (4 n_c) x (4, 1, n_c, 4) */
+    int n_c;
     const char *name_c;
+    int ready;
+    pt_level level[N_LEVELS];
 } pt_cfun;
 
-static const casadi_int SP_X[] = DENSE(4, 1), SP_U[] = DENSE(1, 1), SP_Y_EMPTY[] = EMPTY(4, 1);
-static const casadi_int SP_JX[] = DENSE(4, 4), SP_JU[] = DENSE(4, 1);
-static const casadi_int SP_JX_EMPTY[] = EMPTY(4, 4);
-static const casadi_int SP_HXX[] = DENSE(16, 4), SP_HXU[] = DENSE(16, 1);
-static const casadi_int SP_HX_EMPTY[] = EMPTY(16, 4);
-
-static const casadi_int SP_C6[] = DENSE(6, 1), SP_JC6[] = EMPTY(4, 6);
-static const casadi_int SP_HXC6[] = EMPTY(16, 6), SP_HCX6[] = EMPTY(24, 4);
-static const casadi_int SP_HCU6[] = EMPTY(24, 1), SP_HCC6[] = EMPTY(24, 6);
-static const casadi_int SP_C7[] = DENSE(7, 1), SP_JC7[] = EMPTY(4, 7);
-static const casadi_int SP_HXC7[] = EMPTY(16, 7), SP_HCX7[] = EMPTY(28, 4);
-static const casadi_int SP_HCU7[] = EMPTY(28, 1), SP_HCC7[] = EMPTY(28, 7);
-
-static const pt_cfun ODE = {ode_eval, 6, SP_C6, SP_JC6, SP_JC6, SP_HXC6,
-                            {SP_HCX6, SP_HCU6, SP_HCC6, SP_HCX6}, "p"};
-static const pt_cfun RK4 = {rk4_eval, 7, SP_C7, SP_JC7, SP_JC7, SP_HXC7,
-                            {SP_HCX7, SP_HCU7, SP_HCC7, SP_HCX7}, "c"};
-
-static const casadi_int N_IN[3] = {3, 4, 7}, N_OUT[3] = {1, 3, 12};
-
-static const char *name_in(const pt_cfun *f, int level, casadi_int i)
+static pt_block block(const char *name, int nrow, int ncol, int dense, int diff)
 {
-    static const char *names[7] = {"x", "u", 0, "out_y", "out_jac_y_x", "out_jac_y_u",
-                                   "out_jac_y_c"};
-    if (i < 0 || i >= N_IN[level]) return 0;
-    return i == 2 ? f->name_c : names[i];
+    pt_block b;
+    memset(&b, 0, sizeof b);
+    snprintf(b.name, sizeof b.name, "%s", name);
+    b.nrow = nrow, b.ncol = ncol, b.dense = dense, b.diff = diff;
+    b.sp[0] = nrow, b.sp[1] = ncol;
+    if (dense) b.sp[2] = 1; /* CasADi's dense shortcut; else ncol + 1 zero offsets */
+    return b;
 }
 
-static const char *name_out(int level, casadi_int i)
+/* The Jacobian of level src: inputs (src inputs, nominal outputs), one block per pair. */
+static void jacobian_level(const pt_level *src, pt_level *dst)
 {
-    static const char *names[3][12] = {
-        {"y"},
-        {"jac_y_x", "jac_y_u", "jac_y_c"},
-        {"jac_jac_y_x_x", "jac_jac_y_x_u", "jac_jac_y_x_c", "jac_jac_y_x_out_y",
-         "jac_jac_y_u_x", "jac_jac_y_u_u", "jac_jac_y_u_c", "jac_jac_y_u_out_y",
-         "jac_jac_y_c_x", "jac_jac_y_c_u", "jac_jac_y_c_c", "jac_jac_y_c_out_y"}};
-    return (i >= 0 && i < N_OUT[level]) ? names[level][i] : 0;
-}
-
-static const casadi_int *sparsity_in(const pt_cfun *f, int level, casadi_int i)
-{
-    if (i < 0 || i >= N_IN[level]) return 0;
-    switch (i) {
-    case 0: return SP_X;
-    case 1: return SP_U;
-    case 2: return f->sp_c;
-    case 3: return SP_Y_EMPTY;
-    case 4: return SP_JX_EMPTY;
-    case 5: return SP_Y_EMPTY;
-    default: return f->sp_jac_c;
+    char name[40];
+    dst->n_in = src->n_in + src->n_out;
+    dst->n_out = src->n_out * src->n_in;
+    memcpy(dst->in, src->in, (size_t)src->n_in * sizeof(pt_block));
+    for (int o = 0; o < src->n_out; ++o) {
+        const pt_block *ob = &src->out[o];
+        snprintf(name, sizeof name, "out_%s", ob->name);
+        dst->in[src->n_in + o] = block(name, ob->nrow, ob->ncol, 0, 0);
+        for (int i = 0; i < src->n_in; ++i) {
+            const pt_block *ib = &src->in[i];
+            snprintf(name, sizeof name, "jac_%s_%s", ob->name, ib->name);
+            dst->out[o * src->n_in + i] = block(name, ob->nrow * ob->ncol, ib->nrow * ib->ncol,
+                                                ob->dense && ib->diff, 0);
+        }
     }
 }
 
-static const casadi_int *sparsity_out(const pt_cfun *f, int level, casadi_int i)
+static pt_cfun *ready(pt_cfun *f)
 {
-    if (i < 0 || i >= N_OUT[level]) return 0;
-    if (level == 0) return SP_X;
-    if (level == 1) return i == 0 ? SP_JX : i == 1 ? SP_JU : f->sp_jac_c;
-    switch (i) { /* d(jac_y_x)/d{x,u,c,y}, d(jac_y_u)/d{...}, d(jac_y_c)/d{...} */
-    case 0: return SP_HXX;
-    case 1: return SP_HXU;
-    case 2: return f->sp_jj_x_c;
-    case 3: return SP_HX_EMPTY;
-    case 4: return SP_JX;
-    case 5: return SP_JU;
-    case 6: return f->sp_jj_y_c;
-    case 7: return SP_JX_EMPTY;
-    default: return f->sp_jj_c[i - 8];
-    }
+    if (f->ready) return f;
+    pt_level *L = f->level;
+    L[F_LEVEL].n_in = 3, L[F_LEVEL].n_out = 1;
+    L[F_LEVEL].in[0] = block("x", NX, 1, 1, 1);
+    L[F_LEVEL].in[1] = block("u", 1, 1, 1, 1);
+    L[F_LEVEL].in[2] = block(f->name_c, f->n_c, 1, 1, 0);
+    L[F_LEVEL].out[0] = block("y", NX, 1, 1, 0);
+    jacobian_level(&L[F_LEVEL], &L[JAC]);
+    jacobian_level(&L[JAC], &L[JAC_JAC]);
+    L[ADJ1].n_in = 5, L[ADJ1].n_out = 3;
+    memcpy(L[ADJ1].in, L[F_LEVEL].in, 3 * sizeof(pt_block));
+    L[ADJ1].in[3] = block("out_y", NX, 1, 0, 0);
+    L[ADJ1].in[4] = block("adj_y", NX, 1, 1, 1);
+    L[ADJ1].out[0] = block("adj_x", NX, 1, 1, 0);
+    L[ADJ1].out[1] = block("adj_u", 1, 1, 1, 0);
+    char name[40];
+    snprintf(name, sizeof name, "adj_%s", f->name_c);
+    L[ADJ1].out[2] = block(name, f->n_c, 1, 0, 0);
+    jacobian_level(&L[ADJ1], &L[JAC_ADJ1]);
+    f->ready = 1;
+    return f;
 }
 
-/* Evaluate one level; NULL inputs are zeros, NULL outputs are not wanted. */
-static int eval(const pt_cfun *f, int level, const casadi_real **arg, casadi_real **res)
+static pt_cfun ODE = {ode_eval, 6, "p", 0, {{0}}};
+static pt_cfun RK4 = {rk4_eval, 7, "c", 0, {{0}}};
+
+/* ------------------------------------------------------------------ evaluation */
+
+#define HESS(i, a, b) H[(NZ * (i) + (a)) * NZ + (b)]
+#define JACOBIAN(i, a) J[NZ * (i) + (a)]
+
+/* Evaluate one level; NULL inputs are zeros, NULL outputs are not wanted. Dense blocks are
+ * column-major: element (r, c) of an m-row block at r + m c. */
+static int eval(pt_cfun *f, int level, const casadi_real **arg, casadi_real **res)
 {
-    double x[NX] = {0}, u = 0.0, c[8] = {0}, y[NX], J[NX * NZ], H[NX * NZ * NZ];
+    double x[NX] = {0}, u = 0.0, c[MAX_C] = {0}, lam[NX] = {0};
+    double y[NX], J[NX * NZ], H[NX * NZ * NZ];
     if (arg[0]) memcpy(x, arg[0], sizeof x);
     if (arg[1]) u = arg[1][0];
     if (arg[2]) memcpy(c, arg[2], (size_t)f->n_c * sizeof(double));
-    f->eval(level, x, u, c, y, J, H);
-    if (level == 0) {
+    if ((level == ADJ1 || level == JAC_ADJ1) && arg[4]) memcpy(lam, arg[4], sizeof lam);
+    const int order = level == F_LEVEL ? 0 : (level == JAC || level == ADJ1) ? 1 : 2;
+    f->eval(order, x, u, c, y, J, H);
+    switch (level) {
+    case F_LEVEL:
         if (res[0]) memcpy(res[0], y, sizeof y);
-        return 0;
-    }
-    if (level == 1) { /* column-major: (i, a) at i + 4 a */
+        break;
+    case JAC: /* jac_y_x (4x4), jac_y_u (4x1) */
         for (int i = 0; i < NX; ++i) {
-            if (res[0]) for (int a = 0; a < NX; ++a) res[0][i + NX * a] = J[NZ * i + a];
-            if (res[1]) res[1][i] = J[NZ * i + NX];
+            if (res[0]) for (int a = 0; a < NX; ++a) res[0][i + NX * a] = JACOBIAN(i, a);
+            if (res[1]) res[1][i] = JACOBIAN(i, NX);
         }
-        return 0;
-    }
-    /* jac_jac_y_x_x (16x4): row i + 4 j, column k; jac_jac_y_x_u (16x1); jac_jac_y_u_x (4x4);
-     * jac_jac_y_u_u (4x1). H[i][a][b] = H[(NZ i + a) NZ + b]. */
-#define HESS(i, a, b) H[(NZ * (i) + (a)) * NZ + (b)]
-    for (int i = 0; i < NX; ++i) {
-        for (int k = 0; k < NZ; ++k) {
+        break;
+    case JAC_JAC: /* d(jac_y_x)/dx (16x4), /du (16x1); d(jac_y_u)/dx (4x4), /du (4x1) */
+        for (int i = 0; i < NX; ++i) {
             for (int j = 0; j < NX; ++j) {
-                if (k < NX && res[0]) res[0][(i + NX * j) + 4 * NX * k] = HESS(i, j, k);
-                if (k == NX && res[1]) res[1][i + NX * j] = HESS(i, j, NX);
+                for (int k = 0; k < NX; ++k)
+                    if (res[0]) res[0][(i + NX * j) + NX * NX * k] = HESS(i, j, k);
+                if (res[1]) res[1][i + NX * j] = HESS(i, j, NX);
+                if (res[4]) res[4][i + NX * j] = HESS(i, NX, j);
             }
-            if (k < NX && res[4]) res[4][i + NX * k] = HESS(i, NX, k);
+            if (res[5]) res[5][i] = HESS(i, NX, NX);
         }
-        if (res[5]) res[5][i] = HESS(i, NX, NX);
+        break;
+    case ADJ1: /* adj_x = J_x^T adj_y, adj_u = J_u^T adj_y */
+        for (int a = 0; a < NZ; ++a) {
+            double s = 0.0;
+            for (int i = 0; i < NX; ++i) s += JACOBIAN(i, a) * lam[i];
+            if (a < NX && res[0]) res[0][a] = s;
+            if (a == NX && res[1]) res[1][0] = s;
+        }
+        break;
+    case JAC_ADJ1: /* blocks 0, 1, 5, 6: sum_i adj_y[i] H_i; blocks 4, 9: J^T */
+        for (int a = 0; a < NZ; ++a)
+            for (int b = 0; b < NZ; ++b) {
+                double s = 0.0;
+                for (int i = 0; i < NX; ++i) s += lam[i] * HESS(i, a, b);
+                if (a < NX && b < NX && res[0]) res[0][a + NX * b] = s;
+                if (a < NX && b == NX && res[1]) res[1][a] = s;
+                if (a == NX && b < NX && res[5]) res[5][b] = s;
+                if (a == NX && b == NX && res[6]) res[6][0] = s;
+            }
+        for (int i = 0; i < NX; ++i) {
+            for (int a = 0; a < NX; ++a)
+                if (res[4]) res[4][a + NX * i] = JACOBIAN(i, a);
+            if (res[9]) res[9][i] = JACOBIAN(i, NX);
+        }
+        break;
+    default:
+        return 1;
     }
-#undef HESS
     return 0;
 }
 
-static int work(casadi_int level, casadi_int *sz_arg, casadi_int *sz_res, casadi_int *sz_iw,
-                casadi_int *sz_w)
+/* ------------------------------------------------------------------ exported symbols */
+
+static const pt_level *lvl(pt_cfun *f, int level) { return &ready(f)->level[level]; }
+
+static const char *name_in(pt_cfun *f, int level, casadi_int i)
 {
-    if (sz_arg) *sz_arg = N_IN[level];
-    if (sz_res) *sz_res = N_OUT[level];
+    const pt_level *L = lvl(f, level);
+    return (i >= 0 && i < L->n_in) ? L->in[i].name : 0;
+}
+
+static const char *name_out(pt_cfun *f, int level, casadi_int i)
+{
+    const pt_level *L = lvl(f, level);
+    return (i >= 0 && i < L->n_out) ? L->out[i].name : 0;
+}
+
+static const casadi_int *sparsity_in(pt_cfun *f, int level, casadi_int i)
+{
+    const pt_level *L = lvl(f, level);
+    return (i >= 0 && i < L->n_in) ? L->in[i].sp : 0;
+}
+
+static const casadi_int *sparsity_out(pt_cfun *f, int level, casadi_int i)
+{
+    const pt_level *L = lvl(f, level);
+    return (i >= 0 && i < L->n_out) ? L->out[i].sp : 0;
+}
+
+static int work(pt_cfun *f, int level, casadi_int *sz_arg, casadi_int *sz_res,
+                casadi_int *sz_iw, casadi_int *sz_w)
+{
+    const pt_level *L = lvl(f, level);
+    if (sz_arg) *sz_arg = L->n_in;
+    if (sz_res) *sz_res = L->n_out;
     if (sz_iw) *sz_iw = 0;
     if (sz_w) *sz_w = 0;
     return 0;
 }
 
-/* The exported symbols of one level of one function. */
-#define PT_LEVEL(SYM, CF, LEVEL)                                                               \
-    EXPORT int SYM(const casadi_real **arg, casadi_real **res, casadi_int *iw, casadi_real *w, \
-                   int mem)                                                                    \
-    {                                                                                          \
-        (void)iw, (void)w, (void)mem;                                                          \
-        return eval(&CF, LEVEL, arg, res);                                                     \
-    }                                                                                          \
-    EXPORT casadi_int SYM##_n_in(void) { return N_IN[LEVEL]; }                                 \
-    EXPORT casadi_int SYM##_n_out(void) { return N_OUT[LEVEL]; }                               \
-    EXPORT const char *SYM##_name_in(casadi_int i) { return name_in(&CF, LEVEL, i); }          \
-    EXPORT const char *SYM##_name_out(casadi_int i) { return name_out(LEVEL, i); }             \
-    EXPORT const casadi_int *SYM##_sparsity_in(casadi_int i) { return sparsity_in(&CF, LEVEL, i); } \
-    EXPORT const casadi_int *SYM##_sparsity_out(casadi_int i) { return sparsity_out(&CF, LEVEL, i); } \
-    EXPORT int SYM##_work(casadi_int *a, casadi_int *r, casadi_int *iw, casadi_int *w)           \
-    {                                                                                          \
-        return work(LEVEL, a, r, iw, w);                                                       \
+#define PT_LEVEL(SYM, CF, LEVEL)                                                              \
+    EXPORT int SYM(const casadi_real **arg, casadi_real **res, casadi_int *iw,               \
+                   casadi_real *w, int mem)                                                   \
+    {                                                                                         \
+        (void)iw, (void)w, (void)mem;                                                         \
+        return eval(&CF, LEVEL, arg, res);                                                    \
+    }                                                                                         \
+    EXPORT casadi_int SYM##_n_in(void) { return lvl(&CF, LEVEL)->n_in; }                      \
+    EXPORT casadi_int SYM##_n_out(void) { return lvl(&CF, LEVEL)->n_out; }                    \
+    EXPORT const char *SYM##_name_in(casadi_int i) { return name_in(&CF, LEVEL, i); }         \
+    EXPORT const char *SYM##_name_out(casadi_int i) { return name_out(&CF, LEVEL, i); }       \
+    EXPORT const casadi_int *SYM##_sparsity_in(casadi_int i)                                  \
+    {                                                                                         \
+        return sparsity_in(&CF, LEVEL, i);                                                    \
+    }                                                                                         \
+    EXPORT const casadi_int *SYM##_sparsity_out(casadi_int i)                                 \
+    {                                                                                         \
+        return sparsity_out(&CF, LEVEL, i);                                                   \
+    }                                                                                         \
+    EXPORT int SYM##_work(casadi_int *a, casadi_int *r, casadi_int *iw, casadi_int *w)        \
+    {                                                                                         \
+        return work(&CF, LEVEL, a, r, iw, w);                                                 \
     }
 
-#define PT_CASADI_FUNCTION(NAME, CF)                                                           \
-    PT_LEVEL(NAME, CF, 0)                                                                      \
-    PT_LEVEL(jac_##NAME, CF, 1)                                                                \
-    PT_LEVEL(jac_jac_##NAME, CF, 2)                                                            \
-    EXPORT int NAME##_diff_in(casadi_int i) { return i != 2; }                                 \
+#define PT_CASADI_FUNCTION(NAME, CF)                                                          \
+    PT_LEVEL(NAME, CF, F_LEVEL)                                                               \
+    PT_LEVEL(jac_##NAME, CF, JAC)                                                             \
+    PT_LEVEL(jac_jac_##NAME, CF, JAC_JAC)                                                     \
+    PT_LEVEL(adj1_##NAME, CF, ADJ1)                                                           \
+    PT_LEVEL(jac_adj1_##NAME, CF, JAC_ADJ1)                                                   \
+    EXPORT int NAME##_diff_in(casadi_int i) { return i != 2; }                                \
     EXPORT int NAME##_diff_out(casadi_int i) { return i == 0; }
 
 PT_CASADI_FUNCTION(pt_ode, ODE)

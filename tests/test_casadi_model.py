@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from pumptrack import Params
-from pumptrack.casadi_model import model_functions
+from pumptrack.casadi_model import external, model_functions
 from pumptrack.simulate import simulate
 from tests.conftest import needs_native
 
@@ -53,3 +53,44 @@ def test_step_matches_simulate_and_backends_are_reported() -> None:
 def test_rejects_bad_step() -> None:
     with pytest.raises(ValueError, match="step size h must be positive"):
         model_functions(h=-0.01)
+
+
+@needs_native
+def test_every_external_level_matches_the_sx_derivatives() -> None:
+    """F, jac_F, jac_jac_F, adj1_F and jac_adj1_F of pt_rk4, block by block."""
+    params, h = Params(), 0.01
+    ext = external("pt_rk4")
+    sx = model_functions(params, h, "python").step
+    x, u, lam = ca.SX.sym("x", 4), ca.SX.sym("u"), ca.SX.sym("lam", 4)
+    z = ca.vertcat(x, u)
+    y = sx(x, u)
+    jac = ca.jacobian(y, z)
+    hess = [ca.hessian(y[i], z)[0] for i in range(4)]
+    ref = ca.Function("ref", [x, u, lam], [y, jac, *hess, ca.hessian(ca.dot(lam, y), z)[0]])
+    c = np.append(params.as_array(), h)
+    xv, uv, lv = np.array([0.9, 1.3, 0.35, -0.4]), 7.0, np.array([0.3, -1.2, 2.0, 0.7])
+    y_ref, j_ref, *h_ref, lh_ref = (np.array(v) for v in ref(xv, uv, lv))
+    z4 = np.zeros(4)
+
+    def close(got, want) -> None:
+        np.testing.assert_allclose(np.array(got), want, rtol=1e-12, atol=1e-12)
+
+    close(ext(xv, uv, c).full().ravel(), y_ref.ravel())
+    jx, ju, jc = ext.jacobian()(xv, uv, c, z4)
+    close(jx, j_ref[:, :4])
+    close(ju.full().ravel(), j_ref[:, 4])
+    assert jc.nnz() == 0
+    blocks = ext.jacobian().jacobian()(xv, uv, c, z4, np.zeros((4, 4)), z4, np.zeros((4, 7)))
+    hxx = np.array(blocks[0])  # row i + 4 j, column k: d2 y_i / dx_j dx_k
+    for i in range(4):
+        close(hxx[i::4, :], h_ref[i][:4, :4])
+        close(np.array(blocks[5]).ravel()[i], h_ref[i][4, 4])
+    adj_x, adj_u, _ = ext.reverse(1)(xv, uv, c, z4, lv)
+    close(adj_x.full().ravel(), j_ref[:, :4].T @ lv)
+    close(float(adj_u), j_ref[:, 4] @ lv)
+    jadj = ext.reverse(1).jacobian()(xv, uv, c, z4, lv, z4, 0.0, np.zeros(7))
+    close(jadj[0], lh_ref[:4, :4])
+    close(jadj[1].full().ravel(), lh_ref[:4, 4])
+    close(jadj[4], j_ref[:, :4].T)
+    close(float(jadj[6]), lh_ref[4, 4])
+    close(jadj[9].full().ravel(), j_ref[:, 4])

@@ -95,7 +95,7 @@ def test_hessian_and_jacobian_are_native_externals() -> None:
         for f in nlp.solver.get_function("nlp_hess_l").find_functions()
         if f.class_name() == "External"
     }
-    assert hess_externals == {"jac_pt_rk4", "jac_jac_pt_rk4"}
+    assert hess_externals == {"jac_adj1_pt_rk4"}  # sum_i lam_i d2 F_i, straight from C
 
 
 def test_limited_memory_hessian_reaches_the_optimum(native: OcpResult) -> None:
