@@ -16,7 +16,8 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -187,19 +188,24 @@ class _Progress(ca.Callback):
 
 
 def build_nlp(
-    settings: OcpSettings,
+    settings: OcpSettings | None = None,
     backend: str = "native",
     progress: Callable[[str], None] | None = None,
     expand: bool = False,
     solver_options: dict | None = None,
+    **overrides: Any,
 ) -> Nlp:
     """Build the multiple-shooting NLP and its IPOPT solver.
+
+    Any OcpSettings field can be given as a keyword (``build_nlp(T=3.0, q=(-50, -50, 0, 0))``);
+    it overrides ``settings`` (default: the paper's).
 
     ``expand`` (SX expansion of the MX graph) defaults to False: on the Python backend the
     expanded graph takes ~15 s to build for a ~2x faster solve, and external functions (the
     native backend) cannot be expanded at all. ``solver_options``
     are merged into the nlpsol options (e.g. CasADi's ``jit``), "ipopt" entries included.
     """
+    settings = replace(settings or OcpSettings(), **overrides)
     start = time.perf_counter()
     model = model_functions(settings.params, settings.h, backend)
     n = settings.N
@@ -286,9 +292,15 @@ def solve(
     progress: Callable[[str], None] | None = None,
     nlp: Nlp | None = None,
 ) -> OcpResult:
-    """Solve the OCP from ``guess`` (default: the passive roll-out)."""
-    settings = settings or OcpSettings()
+    """Solve the OCP from ``guess`` (default: the passive roll-out).
+
+    With a prebuilt ``nlp``, its settings are the ones solved (``settings`` must then be None
+    or the same).
+    """
+    if nlp is not None and settings is not None and settings != nlp.settings:
+        raise ValueError("solve: settings differ from the prebuilt nlp's settings")
     nlp = nlp or build_nlp(settings, backend, progress)
+    settings = nlp.settings
     x_guess, u_guess = guess if guess is not None else passive_guess(settings)
     w0 = np.clip(nlp.pack(x_guess, u_guess), nlp.lbw, nlp.ubw)
     start = time.perf_counter()

@@ -126,3 +126,13 @@ def test_default_initial_state_is_the_bound_midpoint() -> None:
     s = OcpSettings()
     assert s.initial_state == (0.0, math.pi / 3, (0.278028432325324 + 0.595589962783839) / 2, 0.0)
     assert s.N == 500
+
+
+def test_builder_takes_settings_as_keywords() -> None:
+    nlp = ocp.build_nlp(T=0.5, q=(-50, -50, 0, 0), l_bounds=(0.3, 0.55))
+    assert nlp.settings.N == 50 and nlp.settings.q == (-50.0, -50.0, 0.0, 0.0)
+    assert nlp.lbw[2] == nlp.ubw[2] == pytest.approx(0.425)  # x0's l: the new bound midpoint
+    result = ocp.solve(nlp=nlp)
+    assert result.success and result.x.shape == (51, 4)
+    with pytest.raises(ValueError, match="settings differ"):
+        ocp.solve(OcpSettings(), nlp=nlp)
