@@ -1,15 +1,17 @@
 # pumptrack developer targets. PYTHON defaults to the project's virtual environment when present.
 PYTHON ?= $(if $(wildcard .venv/bin/python),.venv/bin/python,python3)
+SOLVE = $(PYTHON) -m pumptrack.solve --out results
 
-.PHONY: help derive check-appendix test solve figures report bench lint clean
+.PHONY: help derive check-appendix test solve figures report docs bench lint clean
 
 help:
 	@echo "make derive          derive the model, check Appendix A, regenerate generated/"
 	@echo "make check-appendix  only the Appendix A report"
 	@echo "make test            run the test suite"
 	@echo "make solve           solve the paper's OCP into results/"
-	@echo "make figures         the figures of results/ (solves first if needed)"
-	@echo "make report          results/report.md (solves first if needed)"
+	@echo "make figures         redraw the figures of results/ (solves first if needed)"
+	@echo "make report          rewrite results/report.md (solves first if needed)"
+	@echo "make docs            docs/results/: report.md, summary.json and PNGs for the README"
 	@echo "make bench           benchmarks into bench/results.json and bench/results.md"
 	@echo "make lint            ruff"
 
@@ -23,9 +25,23 @@ test:
 	$(PYTHON) -m pytest
 
 solve:
-	$(PYTHON) -m pumptrack.solve --out results
+	$(SOLVE)
 
-figures report: solve
+# Solve only when there is no result yet; `make solve` always solves again.
+results/summary.json:
+	$(SOLVE)
+
+figures: results/summary.json
+	$(PYTHON) -m pumptrack.plots results
+
+report: results/summary.json
+	$(PYTHON) -m pumptrack.report results
+
+# The committed copy for the README: PNGs only (no SVG, no CSV), the report linking just those.
+docs:
+	$(PYTHON) -m pumptrack.solve --quiet --out docs/results
+	rm -f docs/results/*.svg docs/results/trajectory.csv
+	$(PYTHON) -m pumptrack.report docs/results
 
 bench:
 	$(PYTHON) -m pumptrack.bench

@@ -274,8 +274,17 @@ class OcpResult:
     build_seconds: float  #: wall time of building the NLP and solver
     backend: str
     max_defect: float  #: largest continuity defect |x_{k+1} - F(x_k, u_k)|
-    timings: dict[str, float]  #: CasADi's t_wall_* per NLP function [s]
+    #: wall time [s] per NLP function (CasADi's t_wall_*) and "ipopt": the rest of the solve
+    timings: dict[str, float]
     settings: OcpSettings
+
+
+def _timings(stats: dict, solve_seconds: float) -> dict[str, float]:
+    """Time in each NLP function, and the remainder: IPOPT itself (linear algebra, logic)."""
+    spent = {k: float(stats.get(f"t_wall_{k}", 0.0)) for k in NLP_FUNCTIONS}
+    callback = float(stats.get("t_wall_callback_fun", 0.0))
+    spent["ipopt"] = max(0.0, solve_seconds - sum(spent.values()) - callback)
+    return spent
 
 
 def passive_guess(settings: OcpSettings) -> tuple[np.ndarray, np.ndarray]:
@@ -320,6 +329,6 @@ def solve(
         build_seconds=nlp.build_seconds,
         backend=nlp.backend,
         max_defect=float(np.max(np.abs(np.asarray(sol["g"])))),
-        timings={k: float(stats.get(f"t_wall_{k}", 0.0)) for k in (*NLP_FUNCTIONS, "total")},
+        timings=_timings(stats, seconds),
         settings=settings,
     )

@@ -18,7 +18,12 @@ import numpy as np
 from pumptrack import dynamics
 from pumptrack.ocp import OcpResult, OcpSettings
 from pumptrack.params import Params
-from pumptrack.passive import PassiveRun, lap_time_reduction_percent, relative_energy_drift
+from pumptrack.passive import (
+    PassiveRun,
+    lap_time_reduction_percent,
+    relative_energy_drift,
+    time_to_reach,
+)
 
 #: Where the paper compares the speed gain [s] (Section III-C).
 T_COMPARE = 2.89
@@ -29,6 +34,7 @@ PAPER = {
     "speed_0": 9.43,
     "delta_v": 1.49,
     "passive_l_max_time": 6.13,
+    "passive_best": "l_max",  # "simulating with ... l_max results in the fastest motion"
     "delta_t": 1.13,
     "lap_time_reduction_percent": 18.43,
 }
@@ -74,6 +80,8 @@ def summarize(result: OcpResult, runs: list[PassiveRun]) -> dict:
         "passive_best_time": None if best is None else best.time_to_phi_T,
         "delta_t": None if best is None else best.time_to_phi_T - s.T,
         "lap_time_reduction_percent": lap_time_reduction_percent(runs, s.T),
+        #: the passive times to the paper's phi(T) ~ 2 pi, for comparison with its 6.13 s
+        "passive_time_to_2pi": {r.label: time_to_reach(r.trajectory, 2 * math.pi) for r in runs},
         "passive_energy_drift": {
             "duration_seconds": max(float(r.trajectory.t[-1]) for r in runs),
             "max_relative": drift,
