@@ -19,3 +19,7 @@ void pt_rk4_step(int order, const double *x, double u, const double *p, double h
 /* n_steps RK4 steps from x0 with inputs u[0..n_steps-1]: traj is (n_steps + 1) x 4. */
 void pt_simulate(long n_steps, double h, const double *x0, const double *u, const double *p,
                  double *traj);
+
+/* Horizon length N whose sparsity patterns the next casadi.external("pt_rk4_horizon") and its
+ * derivative functions see (csrc/casadi_horizon.c). Returns 0, or -1 for N <= 0. */
+int pt_set_horizon(long n);

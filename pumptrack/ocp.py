@@ -211,7 +211,7 @@ def build_nlp(
     n = settings.N
     X = ca.MX.sym("X", 4, n + 1)
     U = ca.MX.sym("U", 1, n)
-    x_next = model.step.map(n)(X[:, :n], U)
+    x_next = model.horizon(n)(X[:, :n], U)
     defects = ca.vec(X[:, 1:] - x_next)
     q = ca.DM(settings.q)
     h = settings.h

@@ -94,3 +94,46 @@ def test_every_external_level_matches_the_sx_derivatives() -> None:
     close(jadj[4], j_ref[:, :4].T)
     close(float(jadj[6]), lh_ref[4, 4])
     close(jadj[9].full().ravel(), j_ref[:, 4])
+
+
+@needs_native
+@pytest.mark.parametrize("n", [1, 7])
+def test_native_horizon_matches_the_mapped_step(n: int) -> None:
+    """pt_rk4_horizon and its derivatives equal the per-interval step mapped over n columns."""
+    params = Params(m_r=70.0)
+    funcs = [model_functions(params, 0.02, b).horizon(n) for b in ("native", "python")]
+    X, U, lam = ca.MX.sym("X", 4, n), ca.MX.sym("U", 1, n), ca.MX.sym("lam", 4, n)
+    w = ca.vertcat(ca.vec(X), ca.vec(U))
+    derivs = []
+    for f in funcs:
+        y = f(X, U)
+        hess = ca.hessian(ca.dot(lam, y), w)[0]
+        derivs.append(ca.Function("d", [X, U, lam], [y, ca.jacobian(y, w), hess]))
+    rng = np.random.default_rng(n)
+    args = (
+        rng.uniform([0, -3, 0.2, -2], [2 * np.pi, 3, 0.7, 2], (n, 4)).T,
+        rng.uniform(-10, 30, (1, n)),
+        rng.normal(size=(4, n)),
+    )
+    for got, want in zip(derivs[0](*args), derivs[1](*args), strict=True):
+        got, want = np.array(got), np.array(want)
+        assert np.max(np.abs(got - want)) <= 1e-10 * np.max(np.abs(want))
+
+
+@needs_native
+def test_horizons_of_different_lengths_coexist() -> None:
+    """Each horizon keeps its own sparsity: built 3 then 5, both Jacobians are right."""
+    model = model_functions()
+    horizons = {n: model.horizon(n) for n in (3, 5)}
+    x = np.tile([[0.2], [1.0], [0.4], [0.0]], (1, 5))
+    for n, f in horizons.items():
+        X, U = ca.MX.sym("X", 4, n), ca.MX.sym("U", 1, n)
+        jac = ca.Function("j", [X, U], [ca.jacobian(f(X, U), ca.vertcat(ca.vec(X), ca.vec(U)))])
+        J = np.array(jac(x[:, :n], np.ones((1, n))))
+        assert J.shape == (4 * n, 5 * n)
+        assert np.count_nonzero(J[:4, 4 : 4 * n]) == 0  # interval 0 ignores the other states
+        jx, ju = (np.array(b) for b in model.step.jacobian()(x[:, 0], 1.0, x[:, 0]))
+        np.testing.assert_allclose(J[:4, :4], jx, rtol=1e-14)
+        np.testing.assert_allclose(J[:4, 4 * n], ju.ravel(), rtol=1e-14)
+    with pytest.raises(ValueError, match="positive integer"):
+        model.horizon(0)

@@ -95,7 +95,8 @@ def test_hessian_and_jacobian_are_native_externals() -> None:
         for f in nlp.solver.get_function("nlp_hess_l").find_functions()
         if f.class_name() == "External"
     }
-    assert hess_externals == {"jac_adj1_pt_rk4"}  # sum_i lam_i d2 F_i, straight from C
+    # sum_k sum_i lam_ik d2 F_i(x_k, u_k): one native call for the whole horizon
+    assert hess_externals == {"jac_adj1_pt_rk4_horizon"}
 
 
 def test_limited_memory_hessian_reaches_the_optimum(native: OcpResult) -> None:
