@@ -1,0 +1,7 @@
+"""Benchmarks of the native path against CasADi's own evaluators: ``python -m pumptrack.bench``.
+
+One module per concept: ``plan`` and ``timing`` (sizes, alternated samples), ``ocp_contenders``,
+``ocp_profile`` and ``ocp_solves`` (benchmark 1), ``dynamics_speed`` and ``floor`` (2 and 3),
+``pipeline`` (4), ``targets``, ``notes``, ``machine`` and ``markdown`` (the report); the CLI is
+``__main__``.
+"""

@@ -1,0 +1,78 @@
+"""``python -m pumptrack.bench``: the native path against CasADi's own evaluators, same problem.
+
+Four benchmarks (issue 6), written to ``OUT/results.json`` and ``OUT/results.md``:
+
+1. the paper's OCP solve: native externals, CasADi SX/MX on CasADi's virtual machine, and the
+   NLP compiled by CasADi's JIT; set-up, solve, the split between NLP evaluations and IPOPT;
+2. the dynamics (phi'' with Jacobian) over many points: native C, the NumPy fallback and a
+   mapped CasADi SX function; and the cost of one call from Python;
+3. the floor: a C loop (bench/floor.c) doing only the kernels' operation count, against the
+   native kernels;
+4. the pipeline: derive, the cffi build, and ``python -m pumptrack.solve`` cold and warm.
+
+The machines are shared and noisy, so every comparison runs in this one process (the pipeline
+from subprocesses it starts), alternating the contenders in a rotating order, repeated; the
+tables give medians and min-max. ``--quick`` runs tiny sizes once (for the test).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+from pathlib import Path
+
+from pumptrack.bench.dynamics_speed import dynamics_bench
+from pumptrack.bench.machine import machine
+from pumptrack.bench.markdown import markdown
+from pumptrack.bench.notes import notes
+from pumptrack.bench.ocp_solves import ocp_bench
+from pumptrack.bench.pipeline import pipeline_bench
+from pumptrack.bench.plan import Plan, plan_for
+from pumptrack.bench.targets import targets
+from pumptrack.sources import REPO
+
+
+def run(plan: Plan) -> dict:
+    """All four benchmarks, the targets and the notes."""
+    results: dict = {
+        "machine": machine(),
+        "plan": {
+            "quick": plan.quick,
+            "repeats": plan.repeats,
+            "N": plan.settings.N,
+            "points": plan.points,
+            "jit_flags": list(plan.jit_flags),
+        },
+    }
+    with tempfile.TemporaryDirectory(prefix="pumptrack-bench-") as tmp:
+        results["ocp"] = ocp_bench(plan, Path(tmp))
+        results["dynamics"], results["floor"] = dynamics_bench(plan, Path(tmp))
+        results["pipeline"] = pipeline_bench(plan, Path(tmp))
+    results["targets"] = targets(results)
+    results["notes"] = notes(results)
+    return results
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the benchmarks and write results.json and results.md."""
+    p = argparse.ArgumentParser(
+        prog="python -m pumptrack.bench", description=__doc__.split("\n")[0]
+    )
+    p.add_argument("--quick", action="store_true", help="tiny sizes, one repeat (for the test)")
+    p.add_argument("--repeats", type=int, help="runs per contender (default: 7; --quick: 1)")
+    p.add_argument("--out", type=Path, default=REPO / "bench", help="output folder")
+    args = p.parse_args(argv)
+    if args.repeats is not None and args.repeats < 1:
+        p.error("--repeats must be at least 1")
+    results = run(plan_for(args.quick, args.repeats))
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "results.json").write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")
+    (args.out / "results.md").write_text(markdown(results), encoding="utf-8")
+    print(markdown(results))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,133 @@
+"""results.md: the machine, one table of all figures, the targets and the notes."""
+
+from __future__ import annotations
+
+from pumptrack.bench.timing import Stat
+
+
+def fmt(s: Stat, unit: str = "") -> str:
+    """'median (min–max) unit' with three significant digits; the value alone for one run."""
+    spread = f" ({s['min']:.3g}–{s['max']:.3g})" if s["n"] > 1 else ""
+    return f"{s['median']:.3g}{spread}{unit}"
+
+
+def ocp_rows(r: dict) -> list[list[str]]:
+    """Table rows of benchmark 1."""
+    rows = []
+    for c in r["ocp"]["contenders"].values():
+        split = f"evals {fmt(c['nlp_eval_s'])} s, IPOPT {fmt(c['ipopt_s'])} s"
+        extra = f"; compile {fmt(c['compile_s'])} s" if "compile_s" in c else ""
+        same = "" if c["same_objective"] and c["success"] else " **objective differs / failed**"
+        rows.append(
+            [
+                f"OCP N={r['ocp']['N']}: {c['label']}",
+                fmt(c["solve_s"], " s"),
+                f"{c['speedup']['solve_s']:.3g}x",
+                f"set-up {fmt(c['setup_s'])} s{extra}; {split}; {c['iterations']['median']:.0f} it;"
+                f" J = {c['objective']:.6f}{same}",
+            ]
+        )
+    probe = r["ocp"]["jit_expanded_probe"]
+    if "compile_s" in probe:
+        rows.append(
+            [
+                f"OCP N={probe['N']}: JIT of the expanded SX NLP, compile",
+                f"{probe['compile_s']:.3g} s",
+                "-",
+                f"{probe['source_bytes'] / 1e6:.3g} MB of C",
+            ]
+        )
+    return rows
+
+
+def dynamics_rows(r: dict) -> list[list[str]]:
+    """Table rows of benchmarks 2 and 3."""
+    dyn, floor = r["dynamics"], r["floor"]
+    labels = {
+        "native": "native C, evaluate() (batched)",
+        f"kernel_{dyn['kernel']}": "native C kernel alone, output reused",
+        "numpy": "NumPy fallback, evaluate()",
+        "casadi_map": "CasADi SX, mapped, from/to NumPy",
+    }
+    rows = [
+        [
+            f"{dyn['kernel']} x {dyn['points']:,} points: {labels[k]}",
+            fmt(c["ns_per_point"], " ns/pt"),
+            f"{c['speedup']:.3g}x",
+            f"vs NumPy; {c['page_faults']['median']:.0f} page faults per call",
+        ]
+        for k, c in dyn["contenders"].items()
+    ]
+    rows += [
+        [f"one point from Python: {k}", fmt(s, " us"), "-", "native"]
+        for k, s in dyn["single_call_us"].items()
+    ]
+    rows += [
+        [
+            f"floor of {k}",
+            fmt(f["floor_ns"], " ns/pt"),
+            f"{f['ratio']:.3g}x",
+            f"kernel alone {fmt(f['kernel_ns'])} ns/pt / floor; {f['arithmetic_ops']} arithmetic"
+            f" ops, {f['sin_cos_calls']} sin/cos",
+        ]
+        for k, f in floor.items()
+    ]
+    return rows
+
+
+def pipeline_rows(r: dict) -> list[list[str]]:
+    """Table rows of benchmark 4."""
+    pipe = r["pipeline"]
+    args = "".join(f" {a}" for a in pipe["solve_args"])
+    labels = {
+        "derive": "python -m derive --out tmp",
+        "cffi_build": "cffi build (empty cache)",
+        "solve_cold": f"python -m pumptrack.solve --quiet{args}, cold cache",
+        "solve_warm": f"python -m pumptrack.solve --quiet{args}, warm cache",
+        "import": "python -c 'import pumptrack.solve'",
+    }
+    rows = []
+    for key, label in labels.items():
+        entry = pipe[key]
+        if "skipped" in entry:
+            rows.append([label, "skipped", "-", entry["skipped"]])
+            continue
+        detail = f"compile alone {fmt(entry['compile_s'])} s" if "compile_s" in entry else ""
+        rows.append([label, fmt(entry["wall_s"], " s"), "-", detail])
+    return rows
+
+
+def table(header: list[str], rows: list[list[str]]) -> str:
+    """A Markdown table."""
+    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    return "\n".join(lines + ["| " + " | ".join(row) + " |" for row in rows])
+
+
+def markdown(r: dict) -> str:
+    """results.md: the machine, one table of all figures, the targets, the notes."""
+    m = r["machine"]
+    rows = ocp_rows(r) + dynamics_rows(r) + pipeline_rows(r)
+    return "\n".join(
+        [
+            "# pumptrack benchmarks",
+            "",
+            f"Machine: {m['cpu']}, {m['cores']} cores ({m['cores_usable']} usable); Python"
+            f" {m['python']}, CasADi {m['casadi']}, NumPy {m['numpy']}; {m['compiler']};"
+            f" {m['platform']}; {m['date']}; sources {m['commit']}.",
+            f"Runs: {r['plan']['repeats']} per contender, alternating in one process; median"
+            f" (min–max){'; --quick sizes' if r['plan']['quick'] else ''}. Speed-ups: baseline"
+            " median / median (OCP: vs (b) SX; dynamics: vs NumPy; floor: native / floor).",
+            "",
+            table(["benchmark", "median (min–max)", "ratio", "details"], rows),
+            "",
+            table(
+                ["target", "measured", "status"],
+                [[t["target"], t["measured"], t["status"]] for t in r["targets"]],
+            ),
+            "",
+            "Notes:",
+            "",
+            *[f"- {n}" for n in r["notes"]],
+            "",
+        ]
+    )

@@ -1,0 +1,72 @@
+"""The issue's targets, met or missed on the medians of the results."""
+
+from __future__ import annotations
+
+from pumptrack.bench.dynamics_speed import DYNAMICS_KERNEL
+from pumptrack.bench.ocp_contenders import OCP_BASELINE
+
+
+def med(entry: dict, key: str = "wall_s") -> float:
+    """Median of a stat inside a results entry."""
+    return entry[key]["median"]
+
+
+def overlaps(a: dict, b: dict, key: str = "solve_s") -> bool:
+    """Whether two contenders' min–max ranges of a stat overlap (the order is then noise)."""
+    return a[key]["min"] <= b[key]["max"] and b[key]["min"] <= a[key]["max"]
+
+
+def target(name: str, measured: str, met: bool | None) -> dict:
+    """One row of the targets table; met None: not measured in this run."""
+    status = "skipped" if met is None else "met" if met else "missed"
+    return {"target": name, "measured": measured, "status": status}
+
+
+def targets(r: dict) -> list[dict]:
+    """The issue's targets, evaluated on the medians."""
+    ocp, dyn, floor, pipe = r["ocp"]["contenders"], r["dynamics"], r["floor"], r["pipeline"]
+    native_s = med(ocp["native"], "solve_s")
+    jits = {k: med(v, "solve_s") for k, v in ocp.items() if k.startswith("jit")}
+    best_jit = min(jits, key=jits.get)
+    overlap = "; min–max ranges overlap" if overlaps(ocp["native"], ocp[best_jit]) else ""
+    speedup = ocp["native"]["speedup"]["solve_s"]
+    setup = med(ocp["native"], "setup_s")
+    vs_numpy = dyn["contenders"]["native"]["speedup"]
+    ratio = floor[DYNAMICS_KERNEL]["ratio"]
+    api_ratio = med(dyn["contenders"]["native"], "ns_per_point") / med(
+        floor[DYNAMICS_KERNEL], "floor_ns"
+    )
+    warm = med(pipe["solve_warm"])
+    derive = med(pipe["derive"]) if "wall_s" in pipe["derive"] else None
+    return [
+        target(
+            "native OCP solve faster than (c) JIT (compile excluded)",
+            f"{native_s:.3g} s vs {jits[best_jit]:.3g} s ({best_jit}){overlap}",
+            native_s < jits[best_jit],
+        ),
+        target(
+            "native OCP solve >= 20x faster than (b) SX",
+            f"{speedup:.1f}x ({native_s:.3g} s vs {med(ocp[OCP_BASELINE], 'solve_s'):.3g} s)",
+            speedup >= 20,
+        ),
+        target("native NLP set-up < 1 s", f"{setup:.3g} s", setup < 1.0),
+        target(
+            "batched native dynamics >= 5x faster than NumPy", f"{vs_numpy:.1f}x", vs_numpy >= 5
+        ),
+        target(
+            "batched native dynamics within 2x of the floor",
+            f"{ratio:.2f}x (kernel alone; evaluate() {api_ratio:.2f}x)",
+            ratio <= 2,
+        ),
+        target(
+            "all OCP contenders reach the same objective",
+            f"max rel. diff {max(c['objective_rel_diff'] for c in ocp.values()):.1e}",
+            all(c["same_objective"] and c["success"] for c in ocp.values()),
+        ),
+        target(
+            "make derive <= 30 s",
+            "not run" if derive is None else f"{derive:.3g} s",
+            None if derive is None else derive <= 30,
+        ),
+        target("warm end-to-end solve <= 2 s", f"{warm:.3g} s", warm <= 2.0),
+    ]
