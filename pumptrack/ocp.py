@@ -123,39 +123,19 @@ def _pair(value, name: str) -> tuple[float, float]:
     return pair  # type: ignore[return-value]
 
 
-@dataclass(frozen=True)
-class Nlp:
-    """A built solver and what is needed to call it and read its solution."""
-
-    solver: ca.Function
-    lbw: np.ndarray
-    ubw: np.ndarray
-    settings: OcpSettings
-    backend: str
-    build_seconds: float
-    #: the progress callback; held here because CasADi keeps only a weak reference to it
-    callback: object | None = None
-
-    def pack(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Decision vector w = (vec(X), U) from states (N+1, 4) and inputs (N,)."""
-        return np.concatenate([np.asarray(x, float).reshape(-1), np.asarray(u, float)])
-
-    def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """States (N+1, 4) and inputs (N,) from a decision vector."""
-        n = self.settings.N
-        w = np.asarray(w, float).reshape(-1)
-        return w[: 4 * (n + 1)].reshape(n + 1, 4), w[4 * (n + 1) :]
-
-
 class _Progress(ca.Callback):
     """IPOPT iteration callback: one line per iteration (objective, largest defect)."""
 
     def __init__(self, nx: int, ng: int, report: Callable[[str], None]) -> None:
         ca.Callback.__init__(self)
         self.nx, self.ng, self.report = nx, ng, report
+        self.restart()
+        self.construct("progress", {})
+
+    def restart(self) -> None:
+        """Count iterations and time from here (called before each solve)."""
         self.iteration = 0
         self.start = time.perf_counter()
-        self.construct("progress", {})
 
     def get_n_in(self) -> int:
         return ca.nlpsol_n_out()
@@ -187,6 +167,30 @@ class _Progress(ca.Callback):
         return [0]
 
 
+@dataclass(frozen=True)
+class Nlp:
+    """A built solver and what is needed to call it and read its solution."""
+
+    solver: ca.Function
+    lbw: np.ndarray
+    ubw: np.ndarray
+    settings: OcpSettings
+    backend: str
+    build_seconds: float
+    #: the progress callback; held here because CasADi keeps only a weak reference to it
+    callback: _Progress | None = None
+
+    def pack(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """Decision vector w = (vec(X), U) from states (N+1, 4) and inputs (N,)."""
+        return np.concatenate([np.asarray(x, float).reshape(-1), np.asarray(u, float)])
+
+    def unpack(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """States (N+1, 4) and inputs (N,) from a decision vector."""
+        n = self.settings.N
+        w = np.asarray(w, float).reshape(-1)
+        return w[: 4 * (n + 1)].reshape(n + 1, 4), w[4 * (n + 1) :]
+
+
 def build_nlp(
     settings: OcpSettings | None = None,
     backend: str = "native",
@@ -201,9 +205,9 @@ def build_nlp(
     it overrides ``settings`` (default: the paper's).
 
     ``expand`` (SX expansion of the MX graph) defaults to False: on the Python backend the
-    expanded graph takes ~15 s to build for a ~2x faster solve, and external functions (the
-    native backend) cannot be expanded at all. ``solver_options``
-    are merged into the nlpsol options (e.g. CasADi's ``jit``), "ipopt" entries included.
+    expanded graph takes ~5 s to build for a faster solve, and external functions (the native
+    backend) cannot be expanded at all. ``solver_options`` are merged into the nlpsol options
+    (e.g. CasADi's ``jit``), "ipopt" entries included.
     """
     settings = replace(settings or OcpSettings(), **overrides)
     start = time.perf_counter()
@@ -312,6 +316,8 @@ def solve(
     settings = nlp.settings
     x_guess, u_guess = guess if guess is not None else passive_guess(settings)
     w0 = np.clip(nlp.pack(x_guess, u_guess), nlp.lbw, nlp.ubw)
+    if nlp.callback is not None:
+        nlp.callback.restart()
     start = time.perf_counter()
     sol = nlp.solver(x0=w0, lbx=nlp.lbw, ubx=nlp.ubw, lbg=0.0, ubg=0.0)
     seconds = time.perf_counter() - start

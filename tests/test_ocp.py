@@ -137,3 +137,14 @@ def test_builder_takes_settings_as_keywords() -> None:
     assert result.success and result.x.shape == (51, 4)
     with pytest.raises(ValueError, match="settings differ"):
         ocp.solve(OcpSettings(), nlp=nlp)
+
+
+def test_progress_is_one_line_per_iteration_and_restarts_per_solve() -> None:
+    lines: list[str] = []
+    nlp = ocp.build_nlp(T=0.5, progress=lines.append)
+    first = ocp.solve(nlp=nlp)
+    count = len(lines)
+    assert count == first.iterations + 1  # iteration 0 is the initial point
+    assert lines[0].startswith("iter    0  objective") and "max defect" in lines[0]
+    ocp.solve(nlp=nlp)
+    assert lines[count].startswith("iter    0")
