@@ -19,6 +19,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "casadi_blocks.h"
 #include "pumptrack_api.h"
 #include "pumptrack_model.h"
 
@@ -43,6 +44,10 @@ static void ode_eval(int order, const double *x, double u, const double *c, doub
 {
     double z[NZ] = {x[0], x[1], x[2], x[3], u};
     double o[PT_N_OUT_rhs_jac > PT_N_OUT_phidd_hess ? PT_N_OUT_rhs_jac : PT_N_OUT_phidd_hess];
+    if (order == 0) {
+        pt_rhs(z, c, y);
+        return;
+    }
     pt_rhs_jac(z, c, o);
     memcpy(y, o, NX * sizeof(double));
     memcpy(J, o + NX, NX * NZ * sizeof(double));
@@ -147,7 +152,6 @@ static pt_cfun RK4 = {rk4_eval, 7, "c", 0, {{0}}};
 /* ------------------------------------------------------------------ evaluation */
 
 #define HESS(i, a, b) H[(NZ * (i) + (a)) * NZ + (b)]
-#define JACOBIAN(i, a) J[NZ * (i) + (a)]
 
 /* Evaluate one level; NULL inputs are zeros, NULL outputs are not wanted. Dense blocks are
  * column-major: element (r, c) of an m-row block at r + m c. */
@@ -165,11 +169,8 @@ static int eval(pt_cfun *f, int level, const casadi_real **arg, casadi_real **re
     case F_LEVEL:
         if (res[0]) memcpy(res[0], y, sizeof y);
         break;
-    case JAC: /* jac_y_x (4x4), jac_y_u (4x1) */
-        for (int i = 0; i < NX; ++i) {
-            if (res[0]) for (int a = 0; a < NX; ++a) res[0][i + NX * a] = JACOBIAN(i, a);
-            if (res[1]) res[1][i] = JACOBIAN(i, NX);
-        }
+    case JAC:
+        pt_write_jac(0, J, res);
         break;
     case JAC_JAC: /* d(jac_y_x)/dx (16x4), /du (16x1); d(jac_y_u)/dx (4x4), /du (4x1) */
         for (int i = 0; i < NX; ++i) {
@@ -182,29 +183,11 @@ static int eval(pt_cfun *f, int level, const casadi_real **arg, casadi_real **re
             if (res[5]) res[5][i] = HESS(i, NX, NX);
         }
         break;
-    case ADJ1: /* adj_x = J_x^T adj_y, adj_u = J_u^T adj_y */
-        for (int a = 0; a < NZ; ++a) {
-            double s = 0.0;
-            for (int i = 0; i < NX; ++i) s += JACOBIAN(i, a) * lam[i];
-            if (a < NX && res[0]) res[0][a] = s;
-            if (a == NX && res[1]) res[1][0] = s;
-        }
+    case ADJ1:
+        pt_write_adj1(0, J, lam, res);
         break;
-    case JAC_ADJ1: /* blocks 0, 1, 5, 6: sum_i adj_y[i] H_i; blocks 4, 9: J^T */
-        for (int a = 0; a < NZ; ++a)
-            for (int b = 0; b < NZ; ++b) {
-                double s = 0.0;
-                for (int i = 0; i < NX; ++i) s += lam[i] * HESS(i, a, b);
-                if (a < NX && b < NX && res[0]) res[0][a + NX * b] = s;
-                if (a < NX && b == NX && res[1]) res[1][a] = s;
-                if (a == NX && b < NX && res[5]) res[5][b] = s;
-                if (a == NX && b == NX && res[6]) res[6][0] = s;
-            }
-        for (int i = 0; i < NX; ++i) {
-            for (int a = 0; a < NX; ++a)
-                if (res[4]) res[4][a + NX * i] = JACOBIAN(i, a);
-            if (res[9]) res[9][i] = JACOBIAN(i, NX);
-        }
+    case JAC_ADJ1:
+        pt_write_jac_adj1(0, J, H, lam, res);
         break;
     default:
         return 1;

@@ -14,6 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "casadi_blocks.h"
 #include "pumptrack_api.h"
 
 typedef long long int casadi_int;
@@ -121,9 +122,6 @@ int pt_set_horizon(long n)
 
 /* ------------------------------------------------------------------ evaluation */
 
-#define HESS(i, a, b) H[(NZ * (i) + (a)) * NZ + (b)]
-#define JACOBIAN(i, a) J[NZ * (i) + (a)]
-
 static int eval(int level, const casadi_real **arg, casadi_real **res)
 {
     if (!arg[0] || !arg[2]) return 1;
@@ -137,34 +135,12 @@ static int eval(int level, const casadi_real **arg, casadi_real **res)
         pt_rk4_step(order, x, u, arg[2], arg[2][6], y, J, H);
         if (level == F_LEVEL) {
             if (res[0]) memcpy(res[0] + NX * k, y, sizeof y);
-        } else if (level == JAC) { /* nonzeros of block k, column-major */
-            for (int a = 0; a < NX; ++a)
-                for (int i = 0; i < NX; ++i)
-                    if (res[0]) res[0][NX * NX * k + NX * a + i] = JACOBIAN(i, a);
-            for (int i = 0; i < NX; ++i)
-                if (res[1]) res[1][NX * k + i] = JACOBIAN(i, NX);
+        } else if (level == JAC) {
+            pt_write_jac(k, J, res);
         } else if (level == ADJ1) {
-            for (int a = 0; a < NZ; ++a) {
-                double s = 0.0;
-                for (int i = 0; lam && i < NX; ++i) s += JACOBIAN(i, a) * lam[i];
-                if (a < NX && res[0]) res[0][NX * k + a] = s;
-                if (a == NX && res[1]) res[1][k] = s;
-            }
+            pt_write_adj1(k, J, lam, res);
         } else {
-            for (int a = 0; a < NZ; ++a)
-                for (int b = 0; b < NZ; ++b) {
-                    double s = 0.0;
-                    for (int i = 0; lam && i < NX; ++i) s += lam[i] * HESS(i, a, b);
-                    if (a < NX && b < NX && res[0]) res[0][NX * NX * k + NX * b + a] = s;
-                    if (a < NX && b == NX && res[1]) res[1][NX * k + a] = s;
-                    if (a == NX && b < NX && res[5]) res[5][NX * k + b] = s;
-                    if (a == NX && b == NX && res[6]) res[6][k] = s;
-                }
-            for (int i = 0; i < NX; ++i) {
-                for (int a = 0; a < NX; ++a)
-                    if (res[4]) res[4][NX * NX * k + NX * i + a] = JACOBIAN(i, a);
-                if (res[9]) res[9][NX * k + i] = JACOBIAN(i, NX);
-            }
+            pt_write_jac_adj1(k, J, H, lam, res);
         }
     }
     return 0;
