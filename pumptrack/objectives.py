@@ -29,7 +29,6 @@ from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
-from scipy.optimize import brentq
 
 from pumptrack import layout, passive
 from pumptrack.arrays import FloatArray
@@ -174,6 +173,8 @@ def passive_time(settings: OcpSettings, backend: str) -> float | None:
     def miss(T: float) -> float:
         end = simulate(s.initial_state, np.zeros(s.N), T / s.N, s.params, backend, s.track)
         return float(end.x[-1, 0]) - target
+
+    from scipy.optimize import brentq  # 0.4 s to import: only free-time problems need it
 
     # s_N grows with T (the bike moves forward until it arrives): bracket, then Brent
     lo, hi = T, T

@@ -55,6 +55,7 @@ STYLE: dict[RcKeyType, Any] = {
     "axes.spines.top": False,
     "axes.spines.right": False,
     "lines.linewidth": 1.4,
+    "axes.titley": 1.0,  # titles at a fixed height: no search above the tick labels per draw
     "figure.dpi": 150,
     "savefig.dpi": 150,
     "svg.hashsalt": "pumptrack",  # stable SVG ids, so that re-rendering gives the same file
@@ -84,6 +85,59 @@ class FigureData:
     def speed(self) -> FloatArray:
         """Bike speed of the optimum [m/s]."""
         return self.kin.speed
+
+
+#: Figure margins in inches: room for tick labels and an axis label (left, bottom), a title
+#: (top), and between panels for the neighbour's labels.
+LEFT, RIGHT, TOP, BOTTOM, WGAP, HGAP = 0.62, 0.12, 0.26, 0.44, 0.72, 0.42
+#: Height of one legend row, of a legend title and the legend's padding, in inches, at the
+#: style's font size (measured: 0.19 in for one row, 0.51 for three, 0.44 for a title and a row).
+LEGEND_ROW, LEGEND_TITLE, LEGEND_PAD = 0.165, 0.26, 0.12
+
+
+def frame(
+    fig: Figure,
+    *,
+    left: float = LEFT,
+    right: float = RIGHT,
+    top: float = TOP,
+    bottom: float = BOTTOM,
+    wgap: float = WGAP,
+    hgap: float = HGAP,
+) -> None:
+    """Place the figure's subplot grid with margins and gaps given in inches.
+
+    A fixed layout, not matplotlib's constrained one: that measures every text twice per
+    draw and took 27 % of the figures' time, for margins that hardly vary between runs.
+    """
+    width, height = fig.get_size_inches()
+    grid = fig.axes[0].get_subplotspec().get_gridspec()
+    rows, cols = grid.get_geometry()
+    inner_w = width - left - right
+    inner_h = height - top - bottom
+    panel_w = (inner_w - wgap * (cols - 1)) / cols
+    panel_h = (inner_h - hgap * (rows - 1)) / rows
+    fig.subplots_adjust(
+        left=left / width,
+        right=1 - right / width,
+        top=1 - top / height,
+        bottom=bottom / height,
+        wspace=wgap / panel_w,
+        hspace=hgap / panel_h,
+    )
+
+
+def legend_below(fig: Figure, axes: list[Axes], ncols: int, title: str | None = None) -> float:
+    """One legend for ``axes`` centred at the figure's foot; the height it takes [in]."""
+    handles, labels = [], []
+    for ax in axes:
+        h, lab = ax.get_legend_handles_labels()
+        handles += h
+        labels += lab
+    rows = -(-len(labels) // ncols)
+    fig.legend(handles, labels, loc="lower center", ncols=ncols, title=title,
+               bbox_to_anchor=(0.5, 0.02 / fig.get_size_inches()[1]))  # fmt: skip
+    return rows * LEGEND_ROW + (LEGEND_TITLE if title else 0.0) + LEGEND_PAD
 
 
 def bounds_lines(ax: Axes, bounds: tuple[float, float], label: str) -> None:
@@ -123,7 +177,7 @@ def _states(d: FigureData) -> Figure:
     """The paper's Fig. (a)-(d) on any track: s, l, bike speed with its gain, and u* over time."""
     r, s = d.result, d.result.settings
     sym, unit = _coordinate(d)
-    fig = Figure(figsize=(7.6, 5.4), layout="constrained")
+    fig = Figure(figsize=(7.6, 5.4))
     (a, b), (c, e) = fig.subplots(2, 2, sharex=True)
     a.plot(r.t, r.x[:, 0], color=OPTIMUM, label="optimum")
     if s.track.closed:
@@ -150,6 +204,7 @@ def _states(d: FigureData) -> Figure:
     e.legend(loc="center right")
     for ax in (c, e):
         ax.set_xlabel("t [s]")
+    frame(fig)
     return fig
 
 
@@ -175,7 +230,7 @@ def _versus_passive(d: FigureData) -> Figure:
     r = d.result
     sym, unit = _coordinate(d)
     s_T = float(r.x[-1, 0])
-    fig = Figure(figsize=(7.6, 3.6), layout="constrained")
+    fig = Figure(figsize=(7.6, 3.6))
     a, b = fig.subplots(1, 2, sharex=True)
     reach = rf"optimum: reaches its ${sym}(T)$ at T = {r.t[-1]:.2f} s"
     a.plot(r.t, r.x[:, 0], color=OPTIMUM, label=reach)
@@ -199,13 +254,13 @@ def _versus_passive(d: FigureData) -> Figure:
         title=rf"Progress; dots: ${sym}$ = ${sym}(T)$ reached",
     )
     b.set(xlabel="t [s]", ylabel=r"$|v|$ [m/s]", title=rf"Bike speed $|v|$ until ${sym}(T)$")
-    fig.legend(loc="outside lower center", ncols=2)
+    frame(fig, bottom=BOTTOM + legend_below(fig, [a], ncols=2))
     return fig
 
 
 def _energy(d: FigureData) -> Figure:
     """Relative drift of K + U along the passive runs (exactly conserved by the ODE)."""
-    fig = Figure(figsize=(7.6, 3.2), layout="constrained")
+    fig = Figure(figsize=(7.6, 3.2))
     ax = fig.subplots()
     worst = 0.0
     for run in d.runs:
@@ -215,7 +270,7 @@ def _energy(d: FigureData) -> Figure:
             run.trajectory.t, drift, color=PASSIVE[run.label], lw=1.0, label=_passive_label(run)
         )
     ax.ticklabel_format(axis="y", style="sci", scilimits=(0, 0))
-    fig.legend(loc="outside lower center", ncols=3)
+    frame(fig, top=TOP + 0.1, bottom=BOTTOM + legend_below(fig, [ax], ncols=3))
     ax.set(
         xlabel="t [s]",
         ylabel=r"$(E(t) - E(0))\,/\,E(0)$ [-]",
@@ -230,7 +285,7 @@ def _contact(d: FigureData) -> Figure:
     r, o = d.result, d.evaluation.optimum
     c = o.contact
     weight = (r.settings.params.m_b + r.settings.params.m_r) * r.settings.params.g_grav
-    fig = Figure(figsize=(7.6, 6.2), layout="constrained")
+    fig = Figure(figsize=(7.6, 6.2))
     a, b, e = fig.subplots(3, 1, sharex=True)
     a.plot(r.t, c.normal, color=OPTIMUM, label=r"normal force $N = G \cdot \nu$")
     a.plot(o.stage_t.ravel(), o.stage_contact.normal.ravel(), ".", color=OPTIMUM, ms=1.2,
@@ -252,6 +307,7 @@ def _contact(d: FigureData) -> Figure:
     e.set(xlabel="t [s]", ylabel="power [kW]",
           title=f"Rider power; link work {o.work_link[-1]:.0f} J over the run")  # fmt: skip
     e.legend(loc="upper right", ncols=2)
+    frame(fig, left=LEFT + 0.12)
     return fig
 
 
@@ -265,7 +321,7 @@ def _track(d: FigureData) -> Figure:
     s = r.x[:, 0]
     keep = s <= s[0] + track.extent if track.closed else np.ones_like(s, bool)
     norm = Normalize(float(d.speed[keep].min()), float(d.speed[keep].max()))
-    fig = Figure(figsize=(7.6, 4.0), layout="constrained")
+    fig = Figure(figsize=(7.6, 4.0))
     plan, profile = fig.subplots(1, 2, width_ratios=(1, 1.15))
     band = ribbon(track, surface_span(track, s), r.backend)
     for edge in (band[:, 0], band[:, -1]):
@@ -290,7 +346,11 @@ def _track(d: FigureData) -> Figure:
     profile.plot(s, d.kin.rider[:, 2], color=MEASURED, lw=1.1, label="rider")
     profile.set(xlabel=rf"${sym}$ [{unit}]", ylabel="z [m]", title="Elevation along the run")
     profile.legend(loc="best")
-    fig.colorbar(path, ax=[plan, profile], location="bottom", shrink=0.5, label="bike speed [m/s]")
+    bar = 0.12  # the colour bar's height [in], below the panels' axis labels
+    frame(fig, left=LEFT + 0.1, bottom=BOTTOM + bar + 0.5)
+    height = fig.get_size_inches()[1]
+    cax = fig.add_axes((0.25, 0.42 / height, 0.5, bar / height))
+    fig.colorbar(path, cax=cax, orientation="horizontal", label="bike speed [m/s]")
     return fig
 
 

@@ -160,3 +160,46 @@ def test_modules_refuse_a_folder_without_results(tmp_path: Path, capsys) -> None
     assert plots.main([str(tmp_path)]) == 2
     assert report.main([str(tmp_path)]) == 2
     assert "summary.json" in capsys.readouterr().err
+
+
+def _texts(fig) -> list:
+    """The figure's titles, axis labels, tick labels and legends, as (name, window bbox)."""
+    renderer = fig.canvas.get_renderer()
+    boxes = []
+    for ax in fig.axes:
+        (x0, x1), (y0, y1) = sorted(ax.get_xlim()), sorted(ax.get_ylim())
+        shown = [t for t in ax.get_xticklabels() if x0 <= t.get_position()[0] <= x1]
+        shown += [t for t in ax.get_yticklabels() if y0 <= t.get_position()[1] <= y1]
+        for text in (ax.title, ax.xaxis.label, ax.yaxis.label, *shown):
+            if text.get_visible() and text.get_text():
+                boxes.append((text.get_text(), text.get_window_extent(renderer)))
+    for legend in fig.legends:
+        boxes.append(("figure legend", legend.get_window_extent(renderer)))
+    return boxes
+
+
+@pytest.mark.parametrize("stem", STEMS)
+def test_figure_texts_fit_the_canvas_and_do_not_overlap(solved: Path, stem: str) -> None:
+    """The fixed layout (plots.frame) leaves room for every label, title and legend."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    result = results.load_result(solved)
+    from pumptrack import derived, passive
+
+    runs = passive.runs_for(result)
+    data = plots.FigureData(result, runs, derived.evaluate_solution(result, runs))
+    (spec,) = [s for s in plots.figures_for(result.settings.track) if s.stem == stem]
+    import matplotlib as mpl
+
+    with mpl.rc_context(plots.STYLE):
+        fig = spec.draw(data)
+        FigureCanvasAgg(fig).draw()
+        boxes = _texts(fig)
+    canvas = fig.bbox
+    outside = [name for name, b in boxes if b.x0 < -1 or b.y0 < -1 or b.x1 > canvas.x1 + 1
+               or b.y1 > canvas.y1 + 1]  # fmt: skip
+    assert not outside, outside
+    labels = [(n, b) for n, b in boxes if not n.lstrip("−-").replace(".", "").isdigit()]
+    clashes = [(a, b) for i, (a, ba) in enumerate(labels) for b, bb in labels[i + 1 :]
+               if ba.overlaps(bb)]  # fmt: skip
+    assert not clashes, clashes

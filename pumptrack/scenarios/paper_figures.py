@@ -34,7 +34,7 @@ def _validation(d: plots.FigureData) -> Figure:
     t_entry = times[0]
     shift = 0.0 if t_entry is None else t_entry
     curve = phi <= math.pi
-    fig = Figure(figsize=(7.6, 3.6), layout="constrained")
+    fig = Figure(figsize=(7.6, 4.0))
     ax = fig.subplots()
     optimum = r"optimum, $\varphi \in [0, \pi]$" + (
         " (never enters: not aligned)" if t_entry is None else ""
@@ -52,14 +52,14 @@ def _validation(d: plots.FigureData) -> Figure:
     top = ax.secondary_xaxis("top")
     top.set_xticks([at for at, _ in reached], labels=[name for _, name in reached], fontsize=7)
     top.tick_params(length=0)
-    ax.set(
-        xlabel=r"$t - t_\mathrm{entry}$ [s]",
-        ylabel=r"$l$ [m]",
-        title=r"Measured vs optimal $l(t)$ over one curve, aligned at the curve entry:"
+    ax.set(xlabel=r"$t - t_\mathrm{entry}$ [s]", ylabel=r"$l$ [m]")
+    ax.set_title(
+        r"Measured vs optimal $l(t)$ over one curve, aligned at the curve entry:"
         "\n"
         r"the optimum's first pass through $\varphi = \pi/4$ = the start of the measured record",
+        y=1.08,  # above the phase names on the top axis
     )
-    fig.legend(loc="outside lower center", ncols=4)
+    plots.frame(fig, top=plots.TOP + 0.42, bottom=plots.BOTTOM + plots.legend_below(fig, [ax], 2))
     return fig
 
 
@@ -68,7 +68,7 @@ def _a_vs_l_ddot(d: plots.FigureData) -> Figure:
     m = experiment.load_measurement()
     _, l_ddot = experiment.smoothed_derivatives(m.t, m.l)
     c = experiment.compare_a_with_l_ddot(m.t, m.l, m.a)
-    fig = Figure(figsize=(7.6, 3.4), layout="constrained")
+    fig = Figure(figsize=(7.6, 3.4))
     ax = fig.subplots()
     ax.plot(m.t, m.a, color=plots.MEASURED, label=r"$a(t)$, measured")
     ax.plot(
@@ -84,12 +84,11 @@ def _a_vs_l_ddot(d: plots.FigureData) -> Figure:
         ylabel="acceleration [m/s²]",
         title=r"Measured $a(t)$ vs $\ddot{l}(t)$; the paper bounds $u = \ddot{l}$ by $a$",
     )
-    fig.legend(
-        loc="outside lower center",
-        ncols=3,
-        title=rf"correlation {c.correlation:.3f}, RMS($a - \ddot{{l}}$) = "
-        f"{c.rms_difference_m_per_s2:.1f} m/s²",
+    title = (
+        rf"correlation {c.correlation:.3f}, RMS($a - \ddot{{l}}$) = "
+        f"{c.rms_difference_m_per_s2:.1f} m/s²"
     )
+    plots.frame(fig, bottom=plots.BOTTOM + plots.legend_below(fig, [ax], 3, title))
     return fig
 
 
