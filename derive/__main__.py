@@ -13,6 +13,7 @@ from derive.kernels import composition_kernels, mechanics_kernels
 from derive.mechanics import mechanics
 from pumptrack import tracks
 from pumptrack.tracks import jets, symbolic
+from pumptrack.tracks.build import track_id
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -23,7 +24,7 @@ def builtin_jets() -> dict:
     for name in tracks.builtin_names():
         spec = tracks.spec_of(name)
         if spec.geometry != "samples":
-            ident = jets.track_id(spec.name)
+            ident = track_id(spec.name)
             out[ident] = jets.jet_cse(symbolic.build(spec), ident)
     return out
 

@@ -22,10 +22,10 @@ from pumptrack.codegen.emit import (
     banner,
     c_declarations,
     c_function,
-    files_hash,
     op_counts_json,
     python_module,
 )
+from pumptrack.codegen.hashing import files_hash
 from pumptrack.sources import generator_sources
 from pumptrack.tracks import jets
 

@@ -11,11 +11,11 @@ import re
 import subprocess
 import sys
 from functools import cache
+from importlib.metadata import version
 from pathlib import Path
 
 import casadi
 import numpy
-import sympy
 
 from pumptrack import __version__
 from pumptrack.sources import REPO
@@ -57,7 +57,7 @@ def record(track_hash: str, argv: list[str] | None = None, module: str = "pumptr
         "python": platform.python_version(),
         "casadi": casadi.CasadiMeta.version(),
         "ipopt": ipopt_version(),
-        "sympy": sympy.__version__,
+        "sympy": version("sympy"),  # not imported: a solve does not need SymPy
         "numpy": numpy.__version__,
         "command": command,
         "date": dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),

@@ -11,12 +11,12 @@ import sympy.parsing.sympy_parser
 
 from pumptrack.tracks import expressions
 from pumptrack.tracks.expressions import (
-    CONSTANTS,
-    FUNCTIONS,
+    FUNCTION_NAMES,
     MAX_CHARS,
     MAX_DEPTH,
     MAX_NODES,
     ExpressionError,
+    evaluate,
     parse,
 )
 
@@ -84,10 +84,11 @@ def test_atan2_takes_y_then_x() -> None:
 def test_whitelist_is_exactly_the_smooth_functions_and_two_constants() -> None:
     one = ("sin", "cos", "tan", "exp", "log", "sqrt", "asin", "acos", "atan")
     one += ("sinh", "cosh", "tanh")
-    assert set(FUNCTIONS) == {*one, "atan2"}
+    assert set(FUNCTION_NAMES) == {*one, "atan2"}
     for name in one:
         assert parse(f"{name}(x)", NAMES, WHERE) == getattr(sp, name)(x)
-    assert CONSTANTS == {"pi": sp.pi, "e": sp.E}
+    assert parse("pi", {}, WHERE) == sp.pi
+    assert parse("e", {}, WHERE) == sp.E
 
 
 def test_definitions_in_names_substitute() -> None:
@@ -108,67 +109,68 @@ def test_long_sums_count_as_one_nesting_level() -> None:
     assert parse("*".join(["x"] * 60), NAMES, WHERE) == x**60
 
 
-@pytest.mark.parametrize(
-    ("text", "token"),
-    [
-        ("__import__('os').system('x')", "__import__('os').system"),
-        ("__import__('os')", "'__import__'"),
-        ("().__class__.__bases__", "'.__bases__'"),
-        ("x.__class__", "'.__class__'"),
-        ("getattr(x, 'y')", "'getattr'"),
-        ("eval('1')", "'eval'"),
-        ("abs(x)", "'abs'"),
-        ("lambda: 1", "'lambda: 1'"),
-        ("[x for x in ()]", "'[x for x in ()]'"),
-        ("(x for x in ())", "'(x for x in ())'"),
-        ("10**10**10", "exponent 10000000000"),
-        ("x**1000", "exponent 1000"),
-        ("x**-65", "exponent -65"),
-        ('"1"*10**6', "'\"1\"'"),
-        ("'a'", "\"'a'\""),
-        ("b'x'", "\"b'x'\""),
-        ("True", "'True'"),
-        ("None", "'None'"),
-        ("...", "'...'"),
-        ("1j", "'1j'"),
-        ("x if x else 1", "'x if x else 1'"),
-        ("x < 1", "'x < 1'"),
-        ("x and y", "'x and y'"),
-        ("not x", "'not'"),
-        ("~x", "'~'"),
-        ("foo(x)", "'foo'"),
-        ("foo", "'foo'"),
-        ("sin", "'sin'"),
-        ("sin(x, y)", "'sin'"),
-        ("atan2(x)", "'atan2'"),
-        ("sin(x=1)", "'x=1'"),
-        ("sin(**x)", "'**x'"),
-        ("sin(*x)", "'*x'"),
-        ("x[0]", "'x[0]'"),
-        ("(x, y)", "'(x, y)'"),
-        ("[x]", "'[x]'"),
-        ("{x: 1}", "'{x: 1}'"),
-        ("(x := 1)", "'x := 1'"),
-        ("f'{x}'", "\"f'{x}'\""),
-        ("x // 2", "'//'"),
-        ("x % 2", "'%'"),
-        ("x @ y", "'@'"),
-        ("x | y", "'|'"),
-        ("x << 1", "'<<'"),
-        ("1/0", "'1/0'"),
-        ("x/0", "'x/0'"),
-        ("log(0)", "'log(0)'"),
-        ("atan2(0, 0)", "'atan2(0, 0)'"),
-        ("sqrt(-1)", "'sqrt(-1)'"),
-        ("asin(2)", "'asin(2)'"),
-        ("1e13", "'1e13'"),
-        ("1e-3000", "'1e-3000'"),
-        ("exp(exp(exp(exp(30))))", "'exp(exp(30))'"),
-        ("((2*x)**64)**64", "'((2*x)**64)**64'"),
-        ("1 +", "invalid syntax"),
-        ("x $ 2", "'$ 2'"),
-    ],
-)
+#: Hostile or unsupported texts and the token their refusal names.
+HOSTILE = [
+    ("__import__('os').system('x')", "__import__('os').system"),
+    ("__import__('os')", "'__import__'"),
+    ("().__class__.__bases__", "'.__bases__'"),
+    ("x.__class__", "'.__class__'"),
+    ("getattr(x, 'y')", "'getattr'"),
+    ("eval('1')", "'eval'"),
+    ("abs(x)", "'abs'"),
+    ("lambda: 1", "'lambda: 1'"),
+    ("[x for x in ()]", "'[x for x in ()]'"),
+    ("(x for x in ())", "'(x for x in ())'"),
+    ("10**10**10", "exponent 10000000000"),
+    ("x**1000", "exponent 1000"),
+    ("x**-65", "exponent -65"),
+    ('"1"*10**6', "'\"1\"'"),
+    ("'a'", "\"'a'\""),
+    ("b'x'", "\"b'x'\""),
+    ("True", "'True'"),
+    ("None", "'None'"),
+    ("...", "'...'"),
+    ("1j", "'1j'"),
+    ("x if x else 1", "'x if x else 1'"),
+    ("x < 1", "'x < 1'"),
+    ("x and y", "'x and y'"),
+    ("not x", "'not'"),
+    ("~x", "'~'"),
+    ("foo(x)", "'foo'"),
+    ("foo", "'foo'"),
+    ("sin", "'sin'"),
+    ("sin(x, y)", "'sin'"),
+    ("atan2(x)", "'atan2'"),
+    ("sin(x=1)", "'x=1'"),
+    ("sin(**x)", "'**x'"),
+    ("sin(*x)", "'*x'"),
+    ("x[0]", "'x[0]'"),
+    ("(x, y)", "'(x, y)'"),
+    ("[x]", "'[x]'"),
+    ("{x: 1}", "'{x: 1}'"),
+    ("(x := 1)", "'x := 1'"),
+    ("f'{x}'", "\"f'{x}'\""),
+    ("x // 2", "'//'"),
+    ("x % 2", "'%'"),
+    ("x @ y", "'@'"),
+    ("x | y", "'|'"),
+    ("x << 1", "'<<'"),
+    ("1/0", "'1/0'"),
+    ("x/0", "'x/0'"),
+    ("log(0)", "'log(0)'"),
+    ("atan2(0, 0)", "'atan2(0, 0)'"),
+    ("sqrt(-1)", "'sqrt(-1)'"),
+    ("asin(2)", "'asin(2)'"),
+    ("1e13", "'1e13'"),
+    ("1e-3000", "'1e-3000'"),
+    ("exp(exp(exp(exp(30))))", "'exp(exp(30))'"),
+    ("((2*x)**64)**64", "'((2*x)**64)**64'"),
+    ("1 +", "invalid syntax"),
+    ("x $ 2", "'$ 2'"),
+]
+
+
+@pytest.mark.parametrize(("text", "token"), HOSTILE)
 def test_hostile_and_unsupported_text_is_refused(text: str, token: str) -> None:
     assert token in refuse(text)
 
@@ -253,3 +255,36 @@ def test_no_eval_exec_sympify_parse_expr_or_lambdify(monkeypatch: pytest.MonkeyP
 def test_limits_are_the_documented_ones() -> None:
     assert (MAX_CHARS, MAX_NODES, MAX_DEPTH) == (2000, 400, 40)
     assert (expressions.MAX_LITERAL, expressions.MAX_EXPONENT) == (10**12, 64)
+
+
+#: Numbers for the names of NAMES, for evaluate().
+VALUES = {"phi": 0.3, "x": 0.7, "y": 1.9, "R": 4.0, "r": 0.25, "w": -0.4}
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "pi/2*cos(phi)**2",
+        "(R + r*cos(w))*cos(phi)",
+        "0.2*(1 - cos(2*x))",
+        "-x + +y - -1",
+        "x**2/(1 + y)**0.5",
+        "e**x * exp(-x)",
+        "sqrt(x) + log(y) + tan(w)",
+        "sinh(x) - cosh(x) + tanh(x)",
+        "asin(x) + acos(w) + atan(R) + atan2(w, -x)",
+        "0x10 + 1_000 + 0.1234567890123456789",
+        " + ".join(f"{k}*cos({k}*x)" for k in range(1, 46)),
+    ],
+)
+def test_evaluate_agrees_with_the_sympy_value(text: str) -> None:
+    exact = parse(text, NAMES, WHERE).subs({NAMES[k]: sp.Float(v, 30) for k, v in VALUES.items()})
+    assert evaluate(text, VALUES, WHERE) == pytest.approx(float(exact), rel=1e-14, abs=1e-14)
+
+
+@pytest.mark.parametrize(("text", "token"), HOSTILE)
+def test_evaluate_refuses_what_parse_refuses(text: str, token: str) -> None:
+    with pytest.raises(ExpressionError) as info:
+        evaluate(text, VALUES, WHERE)  # type: ignore[arg-type]
+    assert str(info.value).startswith(WHERE + ": ")
+    assert token in str(info.value)

@@ -308,3 +308,16 @@ def test_user_track_code_is_the_same_whatever_the_hash_seed(tmp_path: Path) -> N
         subprocess.run([sys.executable, "-c", code], env=env, check=True, timeout=300)
         files.append({p.name: p.read_bytes() for p in sorted(cache.glob("tracks/*/*"))})
     assert len(files[0]) == 3 and files[0] == files[1]
+
+
+def test_a_solve_on_a_built_in_track_does_not_import_sympy(tmp_path: Path) -> None:
+    """SymPy (0.3 s to import) derives tracks; solving on a derived one must not need it."""
+    code = (
+        "import sys\n"
+        "from pumptrack import solve\n"
+        f"assert solve.main(['--quiet', '--no-figures', '--out', {str(tmp_path)!r}]) == 0\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] == 'sympy')[:3])\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip().splitlines()[-1] == "[]"

@@ -22,7 +22,7 @@ from pumptrack import layout, native
 from pumptrack.bench.timing import Stat
 from pumptrack.native_build import COMPILE_ARGS
 from pumptrack.sources import GENERATED, REPO, load_module
-from pumptrack.tracks import jets
+from pumptrack.tracks.build import track_id
 
 FLOOR_SOURCE = REPO / "bench" / "floor.c"
 FLOOR_KERNELS = ("rhs_jac", "rhs")
@@ -49,12 +49,12 @@ FLOOR_CLASS = {
 
 def jet_kernel(track: str, order: int) -> str:
     """The raw jet kernel a built-in track's dispatcher runs for a jet of ``order``."""
-    return f"jet_{jets.track_id(track)}_o{min(max(order, 1), layout.JET_ORDER)}"
+    return f"jet_{track_id(track)}_o{min(max(order, 1), layout.JET_ORDER)}"
 
 
 def composition(track: str) -> str:
     """How a built-in track's raw rider part becomes the unit n (its generated COMPOSITION)."""
-    ident = jets.track_id(track)
+    ident = track_id(track)
     module = load_module(GENERATED / f"pumptrack_jet_{ident}.py", f"pumptrack_jet_{ident}")
     return module.COMPOSITION
 

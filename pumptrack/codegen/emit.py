@@ -8,11 +8,9 @@ seeds; every file carries a banner with the generator and a hash of its inputs.
 
 from __future__ import annotations
 
-import hashlib
 import json
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 
 import sympy as sp
 
@@ -60,14 +58,6 @@ class CseKernel:
             missing |= expr.free_symbols - known
             known.add(sym)
         return missing.union(*(e.free_symbols - known for e in self.outputs))
-
-
-def files_hash(paths: Iterable[Path], extra: str = "") -> str:
-    """SHA-256 over files (by name and content, in the given order), SymPy's version and extra."""
-    digest = hashlib.sha256(f"sympy {sp.__version__}\n{extra}\n".encode())
-    for path in paths:
-        digest.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
-    return digest.hexdigest()
 
 
 def count_ops(exprs: Sequence[sp.Expr]) -> dict[str, int]:

@@ -13,8 +13,8 @@ from functools import cache
 from pathlib import Path
 
 from pumptrack.sources import BUILTIN_TRACKS, load_module
-from pumptrack.tracks import build, fourier, symbolic
-from pumptrack.tracks.expressions import parse
+from pumptrack.tracks import build, fourier
+from pumptrack.tracks.expressions import evaluate
 from pumptrack.tracks.spec import TrackError, TrackSpec, read
 from pumptrack.tracks.track import FOURIER_SYMBOL, Track, check_jet, closed_form_jet, fourier_jet
 
@@ -78,8 +78,7 @@ def _values(spec: TrackSpec, params: Mapping[str, float] | None) -> dict[str, fl
 
 def _extent(spec: TrackSpec, values: dict[str, float]) -> float:
     key = "lap" if spec.closed else "length"
-    expr = parse(spec.extent, {k: symbolic.parameter_symbol(k) for k in values}, spec.where(key))
-    value = float(expr.xreplace({symbolic.parameter_symbol(k): v for k, v in values.items()}))
+    value = evaluate(spec.extent, values, spec.where(key))
     if not (math.isfinite(value) and value > 0):
         raise TrackError(f"{spec.where(key)}: must be positive and finite, got {value!r}")
     return value
@@ -107,6 +106,8 @@ def load(
         return track
     code = build.builtin_code(spec) or build.cached_user_code(spec)
     if code is None:  # first use: check the expressions before deriving anything
+        from pumptrack.tracks import symbolic  # SymPy: only to derive a new track's jet
+
         symbolic.check(spec, values)
         code = build.user_code(spec, say)
     module = load_module(code.python, f"pumptrack_jet_{code.ident}")

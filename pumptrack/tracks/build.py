@@ -9,16 +9,22 @@ into a variant of the native library (:class:`pumptrack.native.Extra`).
 
 from __future__ import annotations
 
+import re
 import shutil
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 from pumptrack import native
-from pumptrack.codegen.emit import files_hash
+from pumptrack.codegen.hashing import files_hash
 from pumptrack.sources import BUILTIN_TRACKS, GENERATED, generator_sources
-from pumptrack.tracks import jets, symbolic
 from pumptrack.tracks.spec import TrackSpec
+
+
+def track_id(name: str) -> str:
+    """A C identifier from a track name."""
+    ident = re.sub(r"[^0-9A-Za-z_]", "_", name)
+    return ident if ident[:1].isalpha() else f"t_{ident}"
 
 
 @dataclass(frozen=True)
@@ -32,7 +38,7 @@ class JetCode:
 
 def builtin_code(spec: TrackSpec) -> JetCode | None:
     """The committed jet of a built-in track, if this spec is one."""
-    ident = jets.track_id(spec.name)
+    ident = track_id(spec.name)
     python = GENERATED / f"pumptrack_jet_{ident}.py"
     if spec.source == f"builtin:{spec.name}" and python.is_file():
         return JetCode(ident=ident, python=python, extra=None)
@@ -48,7 +54,7 @@ def code_hash(spec: TrackSpec) -> str:
 def _files(spec: TrackSpec) -> tuple[str, str, Path, dict[str, Path]]:
     """Hash, identifier, folder and files of a user track's generated code."""
     digest = code_hash(spec)
-    ident = f"{jets.track_id(spec.name)}_{digest[:12]}"
+    ident = f"{track_id(spec.name)}_{digest[:12]}"
     folder = native.cache_root() / "tracks" / digest
     names = {ext: folder / f"pumptrack_jet_{ident}.{ext}" for ext in ("c", "h", "py")}
     return digest, ident, folder, names
@@ -67,6 +73,8 @@ def cached_user_code(spec: TrackSpec) -> JetCode | None:
 
 def user_code(spec: TrackSpec, say=None) -> JetCode:
     """Generate (or find cached) the jet code of a user's closed-form track."""
+    from pumptrack.tracks import jets, symbolic  # SymPy: only to derive a new track's jet
+
     digest, ident, folder, files = _files(spec)
     if not all(p.is_file() for p in files.values()):
         shutil.rmtree(folder, ignore_errors=True)  # an incomplete folder from a killed run

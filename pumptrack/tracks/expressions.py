@@ -1,9 +1,12 @@
-"""Safe parsing of the math expressions in track files: text -> SymPy, never executing the text.
+"""Safe parsing of the math expressions in track files, never executing the text.
 
 Track files are user data (possibly hostile), so the text is never given to ``eval``, ``exec``,
 ``sympify``, ``parse_expr`` or ``lambdify``. It is parsed with ``ast.parse(mode="eval")`` and the
-tree is rebuilt with SymPy operations from a whitelist: + - * / **, unary + -, int and float
-literals, the caller's names, ``pi`` and ``e`` and the smooth functions in :data:`FUNCTIONS`.
+tree is rebuilt from a whitelist: + - * / **, unary + -, int and float literals, the caller's
+names, ``pi`` and ``e`` and the smooth functions in :data:`FUNCTION_NAMES`. :func:`parse` builds
+exact SymPy (the geometry, derived from it); :func:`evaluate` computes a float from numbers
+(a lap length, a start state), with the same checks and without importing SymPy, which takes
+0.3 s: a solve on a built-in track never needs it.
 
 Size limits keep both the parse and SymPy's automatic evaluation cheap: the text length, the paren
 depth and tree depth, the node count, the literal magnitude, the constant exponents, the bit size
@@ -16,14 +19,19 @@ from __future__ import annotations
 
 import ast
 import bisect
+import math
 import operator
 import re
 import warnings
+from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping
 from decimal import Decimal
 from fractions import Fraction
+from functools import cache
+from typing import TYPE_CHECKING, Any
 
-import sympy as sp
+if TYPE_CHECKING:
+    import sympy as sp
 
 #: Longest accepted expression text, in characters (checked before parsing).
 MAX_CHARS = 2000
@@ -46,29 +54,16 @@ class ExpressionError(ValueError):
     """An expression is refused; the message names the place and the offending token."""
 
 
-#: Functions an expression may call, by name: the smooth elementary ones (no abs, no min/max).
-FUNCTIONS: dict[str, Callable[..., sp.Expr]] = {
-    "sin": sp.sin,
-    "cos": sp.cos,
-    "tan": sp.tan,
-    "exp": sp.exp,
-    "log": sp.log,
-    "sqrt": sp.sqrt,
-    "atan2": sp.atan2,
-    "asin": sp.asin,
-    "acos": sp.acos,
-    "atan": sp.atan,
-    "sinh": sp.sinh,
-    "cosh": sp.cosh,
-    "tanh": sp.tanh,
-}
+#: Functions an expression may call: the smooth elementary ones (no abs, no min/max); the
+#: same names in SymPy and in ``math``.
+FUNCTION_NAMES = ("sin", "cos", "tan", "exp", "log", "sqrt", "atan2", "asin", "acos", "atan",
+                  "sinh", "cosh", "tanh")  # fmt: skip
 #: Number of arguments of each function; atan2 is atan2(y, x), log has no base argument.
-_ARITY: dict[str, int] = {name: 2 if name == "atan2" else 1 for name in FUNCTIONS}
-
+_ARITY: dict[str, int] = {name: 2 if name == "atan2" else 1 for name in FUNCTION_NAMES}
 #: Named constants, used when the caller's names do not define the identifier.
-CONSTANTS: dict[str, sp.Expr] = {"pi": sp.pi, "e": sp.E}
+CONSTANT_NAMES = ("pi", "e")
 
-_BINARY: dict[type[ast.operator], Callable[[sp.Expr, sp.Expr], sp.Expr]] = {
+_BINARY: dict[type[ast.operator], Callable[[Any, Any], Any]] = {
     ast.Add: operator.add,
     ast.Sub: operator.sub,
     ast.Mult: operator.mul,
@@ -122,17 +117,29 @@ _KINDS: dict[type[ast.AST], str] = {
 _MARKERS = (ast.expr_context, ast.operator, ast.unaryop, ast.boolop, ast.cmpop)
 #: Operators whose left-associative chains count as one nesting level, by precedence group.
 _CHAINS: dict[type[ast.operator], int] = {ast.Add: 0, ast.Sub: 0, ast.Mult: 1, ast.Div: 1}
-_NON_FINITE = (sp.zoo, sp.nan, sp.oo, -sp.oo)
 _LINE_BREAK = re.compile(r"\r\n|\r|\n")
 _OPEN, _CLOSE = "([{", ")]}"
 
 
 def parse(text: str, names: Mapping[str, sp.Expr], where: str) -> sp.Expr:
-    """Parse one expression without executing it.
+    """Parse one expression into exact SymPy without executing it.
 
     `names` maps every allowed identifier (the path coordinate, parameters, definitions) to its
     SymPy value; `where` (e.g. "tracks/oval.toml: key 'bank'") starts every error message.
     """
+    source, tree = _checked_tree(text, where)
+    return _SympyBuilder(source, names).build(tree.body)
+
+
+def evaluate(text: str, values: Mapping[str, float], where: str) -> float:
+    """The value of one expression in the given numbers, computed in floats; checked as
+    :func:`parse` checks (a constant that is not a finite real number is refused)."""
+    source, tree = _checked_tree(text, where)
+    return _FloatBuilder(source, values).build(tree.body)
+
+
+def _checked_tree(text: str, where: str) -> tuple[_Source, ast.Expression]:
+    """The text's syntax tree, after the checks of its length, brackets and size."""
     if not isinstance(text, str):
         raise ExpressionError(f"{where}: expression must be a string, not {type(text).__name__}")
     if len(text) > MAX_CHARS:
@@ -145,7 +152,7 @@ def parse(text: str, names: Mapping[str, sp.Expr], where: str) -> sp.Expr:
     source.check_brackets()
     tree = source.parse()
     source.check_size(tree)
-    return _Builder(source, names).build(tree.body)
+    return source, tree
 
 
 def _quote(token: str) -> str:
@@ -273,15 +280,16 @@ def _line_starts(text: str) -> list[int]:
     return [0, *(match.end() for match in _LINE_BREAK.finditer(text))]
 
 
-class _Builder:
-    """Rebuilds a checked syntax tree with SymPy operations, refusing anything off the whitelist."""
+class _Builder(ABC):
+    """Rebuilds a checked syntax tree, refusing anything off the whitelist; subclasses say what
+    a value is (exact SymPy or a float) and what checks it must pass."""
 
-    def __init__(self, source: _Source, names: Mapping[str, sp.Expr]) -> None:
+    def __init__(self, source: _Source, names: Mapping[str, Any]) -> None:
         self.source = source
         self.names = names
 
-    def build(self, node: ast.expr) -> sp.Expr:
-        """The SymPy value of a node, checked to be finite and of bounded size."""
+    def build(self, node: ast.expr) -> Any:
+        """The value of a node, checked (:meth:`_checked`)."""
         if isinstance(node, ast.BinOp):
             return self._binary(node)
         if isinstance(node, ast.Constant):
@@ -303,12 +311,41 @@ class _Builder:
             raise self._refuse(node, f"{kind} {_quote(self.source.segment(node))} is not allowed")
         return self._checked(node, value)
 
+    # What a value is: the subclasses' part.
+    @abstractmethod
+    def _literal(self, value: int | Fraction) -> Any:
+        """A literal number (exact: an int or the fraction of its decimal text)."""
+
+    @abstractmethod
+    def _given(self, name: str, value: Any) -> Any:
+        """The caller's value of a name."""
+
+    @abstractmethod
+    def _constant(self, name: str) -> Any:
+        """pi or e."""
+
+    @abstractmethod
+    def _function(self, name: str) -> Callable[..., Any]:
+        """The function of a whitelisted name."""
+
+    @abstractmethod
+    def _apply(self, node: ast.AST, function: Callable[..., Any], *args: Any) -> Any:
+        """function(*args) for the node (an operator or a call)."""
+
+    @abstractmethod
+    def _exponent(self, node: ast.AST, value: Any) -> float | None:
+        """The value of a constant exponent (None: not a constant)."""
+
+    @abstractmethod
+    def _checked(self, node: ast.AST, value: Any) -> Any:
+        """The node's value, refused if it breaks a limit."""
+
     def _refuse(self, node: ast.AST, message: str) -> ExpressionError:
         """The error for a message about a node, at the node's first character."""
         return self.source.fail(message, self.source.start(node))
 
-    def _number(self, node: ast.Constant) -> sp.Expr:
-        """An int or float literal, as an exact SymPy number (floats from their decimal text)."""
+    def _number(self, node: ast.Constant) -> Any:
+        """An int or float literal, exactly (floats from their decimal text), as a value."""
         value, token = node.value, self.source.segment(node)
         if isinstance(value, bool) or not isinstance(value, int | float):
             kind = {bool: "boolean", str: "string", bytes: "bytes", complex: "complex number"}
@@ -323,25 +360,19 @@ class _Builder:
         # e.g. 1e-999999999: the exact fraction would need a 10**999999999 denominator
         if exact.as_tuple().exponent < -MAX_CHARS:  # type: ignore[operator]
             raise self._refuse(node, f"number {_quote(token)} has too many digits")
-        if isinstance(value, int):
-            return sp.Integer(value)
-        fraction = Fraction(exact)
-        return sp.Rational(fraction.numerator, fraction.denominator)
+        return self._literal(value if isinstance(value, int) else Fraction(exact))
 
-    def _name(self, node: ast.Name) -> sp.Expr:
+    def _name(self, node: ast.Name) -> Any:
         """A caller's name, else a constant; function names need a call."""
         if node.id in self.names:
-            value = self.names[node.id]
-            if not isinstance(value, sp.Expr):
-                raise TypeError(f"names[{node.id!r}] must be a SymPy expression, not {value!r}")
-            return value
-        if node.id in CONSTANTS:
-            return CONSTANTS[node.id]
-        if node.id in FUNCTIONS:
+            return self._given(node.id, self.names[node.id])
+        if node.id in CONSTANT_NAMES:
+            return self._constant(node.id)
+        if node.id in FUNCTION_NAMES:
             raise self._refuse(node, f"function {_quote(node.id)} needs arguments in parentheses")
         raise self._refuse(node, f"unknown name {_quote(node.id)}")
 
-    def _unary(self, node: ast.UnaryOp) -> sp.Expr:
+    def _unary(self, node: ast.UnaryOp) -> Any:
         if isinstance(node.op, ast.UAdd):
             return self.build(node.operand)
         if isinstance(node.op, ast.USub):
@@ -349,7 +380,7 @@ class _Builder:
         symbol = _OPERATOR_TEXT.get(type(node.op), type(node.op).__name__)
         raise self._refuse(node, f"operator {_quote(symbol)} is not allowed")
 
-    def _binary(self, node: ast.BinOp) -> sp.Expr:
+    def _binary(self, node: ast.BinOp) -> Any:
         """A binary operation; a + - or * / chain is built in a loop, not recursively."""
         chain = [node]
         while (left := _chain_left(chain[-1])) is not None:
@@ -359,7 +390,7 @@ class _Builder:
             value = self._checked(link, self._operate(link, value))
         return value
 
-    def _operate(self, node: ast.BinOp, left: sp.Expr) -> sp.Expr:
+    def _operate(self, node: ast.BinOp, left: Any) -> Any:
         """left (op) right for + - * / **; a constant exponent must be real, |.| <= MAX_EXPONENT."""
         symbol = _OPERATOR_TEXT.get(type(node.op), type(node.op).__name__)
         at = self.source.find(symbol, node.left, node.right)
@@ -367,21 +398,22 @@ class _Builder:
         if operation is None:
             raise self.source.fail(f"operator {_quote(symbol)} is not allowed", at)
         right = self.build(node.right)
-        if isinstance(node.op, ast.Pow) and right.is_number:
-            if abs(self._real_value(node.right, right)) > MAX_EXPONENT:
+        if isinstance(node.op, ast.Pow):
+            exponent = self._exponent(node.right, right)
+            if exponent is not None and abs(exponent) > MAX_EXPONENT:
                 shown = _quote(str(right))[1:-1]
                 message = f"exponent {shown} too large (at most {MAX_EXPONENT})"
                 raise self.source.fail(message, at)
-        return operation(left, right)
+        return self._apply(node, operation, left, right)
 
-    def _call(self, node: ast.Call) -> sp.Expr:
+    def _call(self, node: ast.Call) -> Any:
         """A whitelisted function with the right number of positional arguments."""
-        allowed = ", ".join(FUNCTIONS)
+        allowed = ", ".join(FUNCTION_NAMES)
         if not isinstance(node.func, ast.Name):
             callee = _quote(self.source.segment(node.func))
             raise self._refuse(node, f"call of {callee} is not allowed (only {allowed})")
         name = node.func.id
-        if name not in FUNCTIONS:
+        if name not in FUNCTION_NAMES:
             raise self._refuse(node, f"function {_quote(name)} is not allowed (allowed: {allowed})")
         if node.keywords:
             keyword = node.keywords[0]
@@ -392,14 +424,60 @@ class _Builder:
             wanted = f"{_ARITY[name]} argument" + ("s" if _ARITY[name] > 1 else "")
             message = f"function {_quote(name)} takes {wanted}, got {len(args)}"
             raise self._refuse(node, message)
-        return FUNCTIONS[name](*args)
+        return self._apply(node, self._function(name), *args)
+
+    def _too_large(self, node: ast.AST) -> ExpressionError:
+        token = _quote(self.source.segment(node))
+        return self._refuse(node, f"constant {token} too large (at most {MAX_VALUE:g})")
+
+    def _not_real(self, node: ast.AST) -> ExpressionError:
+        token = _quote(self.source.segment(node))
+        return self._refuse(node, f"constant {token} is not a real number")
+
+
+@cache
+def _sympy() -> tuple[Any, dict[str, Any], tuple[Any, ...]]:
+    """SymPy (imported on first use), its functions by name and its non-finite values."""
+    import sympy
+
+    functions = {name: getattr(sympy, name) for name in FUNCTION_NAMES}
+    return sympy, functions, (sympy.zoo, sympy.nan, sympy.oo, -sympy.oo)
+
+
+class _SympyBuilder(_Builder):
+    """Values are exact SymPy expressions; exact numbers have a bounded size."""
+
+    def _literal(self, value: int | Fraction) -> sp.Expr:
+        sympy = _sympy()[0]
+        if isinstance(value, int):
+            return sympy.Integer(value)
+        return sympy.Rational(value.numerator, value.denominator)
+
+    def _given(self, name: str, value: Any) -> sp.Expr:
+        if not isinstance(value, _sympy()[0].Expr):
+            raise TypeError(f"names[{name!r}] must be a SymPy expression, not {value!r}")
+        return value
+
+    def _constant(self, name: str) -> sp.Expr:
+        sympy = _sympy()[0]
+        return sympy.pi if name == "pi" else sympy.E
+
+    def _function(self, name: str) -> Callable[..., sp.Expr]:
+        return _sympy()[1][name]
+
+    def _apply(self, node: ast.AST, function: Callable[..., Any], *args: Any) -> sp.Expr:
+        return function(*args)
+
+    def _exponent(self, node: ast.AST, value: sp.Expr) -> float | None:
+        return self._real_value(node, value) if value.is_number else None
 
     def _checked(self, node: ast.AST, value: sp.Expr) -> sp.Expr:
         """Refuse infinities, oversized exact numbers and constants that are not finite reals."""
+        sympy, _, non_finite = _sympy()
         token = _quote(self.source.segment(node))
-        if value.has(*_NON_FINITE):
+        if value.has(*non_finite):
             raise self._refuse(node, f"undefined or infinite value {token}")
-        if any(_bits(number) > MAX_NUMBER_BITS for number in value.atoms(sp.Rational)):
+        if any(_bits(number) > MAX_NUMBER_BITS for number in value.atoms(sympy.Rational)):
             message = f"exact numbers longer than {MAX_NUMBER_BITS} bits in {token}"
             raise self._refuse(node, message)
         if value.is_number:
@@ -413,9 +491,56 @@ class _Builder:
         bounded arguments and evalf stays cheap.
         """
         approx = value.evalf(15)
-        token = _quote(self.source.segment(node))
         if not approx.is_Number:
-            raise self._refuse(node, f"constant {token} is not a real number")
+            raise self._not_real(node)
         if not approx.is_finite or abs(approx) > MAX_VALUE:
-            raise self._refuse(node, f"constant {token} too large (at most {MAX_VALUE:g})")
+            raise self._too_large(node)
         return float(approx)
+
+
+def _atan2(y: float, x: float) -> float:
+    """atan2, undefined at the origin (as in SymPy; ``math.atan2(0, 0)`` is 0)."""
+    if y == 0 and x == 0:
+        raise ZeroDivisionError("atan2(0, 0)")
+    return math.atan2(y, x)
+
+
+class _FloatBuilder(_Builder):
+    """Values are floats; every one must be a finite real of magnitude <= MAX_VALUE."""
+
+    def _literal(self, value: int | Fraction) -> float:
+        return float(value)
+
+    def _given(self, name: str, value: Any) -> float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise TypeError(f"values[{name!r}] must be a number, not {value!r}")
+        return float(value)
+
+    def _constant(self, name: str) -> float:
+        return math.pi if name == "pi" else math.e
+
+    def _function(self, name: str) -> Callable[..., float]:
+        return _atan2 if name == "atan2" else getattr(math, name)
+
+    def _apply(self, node: ast.AST, function: Callable[..., Any], *args: Any) -> float:
+        try:
+            value = function(*args)
+        except OverflowError:
+            raise self._too_large(node) from None
+        except ZeroDivisionError:
+            raise self._refuse(
+                node, f"undefined or infinite value {_quote(self.source.segment(node))}"
+            ) from None
+        except ValueError:  # outside a function's real domain, e.g. sqrt(-1), log(0)
+            raise self._not_real(node) from None
+        if isinstance(value, complex):  # a negative number to a fractional power
+            raise self._not_real(node)
+        return float(value)
+
+    def _exponent(self, node: ast.AST, value: float) -> float:
+        return value
+
+    def _checked(self, node: ast.AST, value: float) -> float:
+        if not math.isfinite(value) or abs(value) > MAX_VALUE:
+            raise self._too_large(node)
+        return value

@@ -10,7 +10,6 @@ composes the raw jet into the mechanics' jet (csrc/compose.c); its address is wh
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 
 from pumptrack import layout
@@ -26,12 +25,6 @@ from pumptrack.codegen.emit import (
 from pumptrack.tracks.symbolic import SymbolicTrack
 
 JET_SIGNATURE = "void {name}(int order, double s, const double *q, double *jet)"
-
-
-def track_id(name: str) -> str:
-    """A C identifier from a track name."""
-    ident = re.sub(r"[^0-9A-Za-z_]", "_", name)
-    return ident if ident[:1].isalpha() else f"t_{ident}"
 
 
 def jet_function_name(ident: str) -> str:

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from pumptrack.tracks.expressions import CONSTANTS, FUNCTIONS
+from pumptrack.tracks.expressions import CONSTANT_NAMES, FUNCTION_NAMES
 
 MAX_FILE_BYTES = 1_000_000
 MAX_NAMES = 64
@@ -114,7 +114,7 @@ def _identifier(name: object, source: str, key: str) -> str:
         raise _fail(source, key, f"{name!r} is not a valid name")
     if name.startswith("_") or len(name) > 32:
         raise _fail(source, key, f"{name!r}: names must not start with '_' or exceed 32 letters")
-    if name in FUNCTIONS or name in CONSTANTS:
+    if name in FUNCTION_NAMES or name in CONSTANT_NAMES:
         raise _fail(source, key, f"{name!r} is a reserved function or constant name")
     return name
 

@@ -16,12 +16,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-import sympy as sp
 
 from pumptrack import layout, native
 from pumptrack.arrays import FloatArray
 from pumptrack.tracks import compose, fourier
-from pumptrack.tracks.expressions import parse
+from pumptrack.tracks.expressions import evaluate
 from pumptrack.tracks.spec import TrackError, TrackSpec
 
 FOURIER_SYMBOL = "pt_jet_fourier"
@@ -105,14 +104,13 @@ class Track:
         where = self.spec.where("defaults.x0")
         if not (isinstance(x0, list) and len(x0) == layout.N_STATE):
             raise TrackError(f"{where}: must be a list of {layout.N_STATE} entries (s, s', l, l')")
-        names: dict[str, sp.Expr] = {k: sp.Float(v, 17) for k, v in self.values}
+        names = dict(self.values)
         if l_bounds is not None:
-            names["l_mid"] = sp.Float((float(l_bounds[0]) + float(l_bounds[1])) / 2, 17)
+            names["l_mid"] = (float(l_bounds[0]) + float(l_bounds[1])) / 2
         out = []
         for value in x0:
             if isinstance(value, str):
-                expr = parse(value, names, where)
-                value = float(expr) if expr.is_number else math.nan
+                value = evaluate(value, names, where)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise TrackError(f"{where}: {value!r} is not a number")
             if not math.isfinite(value):
