@@ -4,9 +4,12 @@ Forked workers start in milliseconds with everything this process has imported a
 (matplotlib, the solution), so short jobs such as drawing one figure each are worth sending
 to them; nothing is pickled but the job's index and its result. Workers only pay where cores
 are idle: on a busy machine they add their start-up and their own caches to the CPU time and
-save no wall time, so the number of workers is the number of cores the load average leaves
-free (at least 1: the jobs run here, one after another). So they do too where fork is
-unavailable (Windows, macOS's default). ``PUMPTRACK_JOBS=N`` sets the number of workers.
+save no wall time, so the number of workers is the number of cores other processes leave
+free now (at least 1: the jobs run here, one after another). "Now" is the kernel's count of
+runnable tasks (``/proc/loadavg``), not the load average, which lags by a minute: after a
+busy minute it would keep the workers away from cores that are idle again. The jobs run here
+too where fork is unavailable (Windows, macOS's default). ``PUMPTRACK_JOBS=N`` sets the
+number of workers.
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ import multiprocessing
 import os
 import sys
 from collections.abc import Callable
+from pathlib import Path
 from typing import TypeVar
 
 T = TypeVar("T")
@@ -30,16 +34,25 @@ def usable_cores() -> int:
         return os.cpu_count() or 1
 
 
+def busy_cores() -> float:
+    """Cores other processes use now: the runnable tasks but this one (Linux), else the
+    one-minute load average."""
+    try:
+        runnable = Path("/proc/loadavg").read_text().split()[3].split("/")[0]
+        return max(int(runnable) - 1, 0)
+    except (OSError, IndexError, ValueError):  # not Linux
+        try:
+            return os.getloadavg()[0]
+        except OSError:  # no load average here
+            return 0.0
+
+
 def workers() -> int:
     """Worker processes worth starting now: ``PUMPTRACK_JOBS``, else the cores left idle."""
     if os.environ.get("PUMPTRACK_JOBS"):
         return max(1, int(os.environ["PUMPTRACK_JOBS"]))
     cores = usable_cores()
-    try:
-        busy = os.getloadavg()[0]
-    except OSError:  # no load average here
-        busy = 0.0
-    return max(1, min(cores, int(cores - busy + 0.5)))
+    return max(1, min(cores, int(cores - busy_cores() + 0.5)))
 
 
 def _call(index: int):

@@ -111,7 +111,9 @@ def frame(
     draw and took 27 % of the figures' time, for margins that hardly vary between runs.
     """
     width, height = fig.get_size_inches()
-    grid = fig.axes[0].get_subplotspec().get_gridspec()
+    spec = fig.axes[0].get_subplotspec()
+    assert spec is not None, "frame() places a grid of subplots"
+    grid = spec.get_gridspec()
     rows, cols = grid.get_geometry()
     inner_w = width - left - right
     inner_h = height - top - bottom

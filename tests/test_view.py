@@ -12,6 +12,9 @@ import json
 import os
 import re
 import shutil
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -177,6 +180,21 @@ def test_parallel_run_keeps_order_and_raises() -> None:
 
     with pytest.raises(ValueError, match="job 2"):
         parallel.run(fails, 4, processes=2)
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="the runnable count is Linux's")
+def test_workers_leave_a_core_to_a_process_that_is_running_now(monkeypatch) -> None:
+    """A spinning process is runnable all the time: the workers count it at once, while the
+    one-minute load average would have seen little of it yet."""
+    monkeypatch.delenv("PUMPTRACK_JOBS", raising=False)
+    spinner = subprocess.Popen([sys.executable, "-c", "while True: pass"])
+    try:
+        time.sleep(0.2)
+        assert parallel.busy_cores() >= 1
+        assert parallel.workers() <= max(1, parallel.usable_cores() - 1)
+    finally:
+        spinner.kill()
+        spinner.wait()
 
 
 def test_delta_v_label_stays_inside_its_panel_with_a_short_horizon() -> None:
