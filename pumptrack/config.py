@@ -23,6 +23,7 @@ NUMBER = "a number"
 #: key -> (what it must be, unit or choices for the message)
 SCHEMA: dict[str, tuple[str, str]] = {
     "track": ("text", "a built-in track name or a .toml file"),
+    "scenario": ("choice", "roller-benchmark"),
     "param": ("table", "track parameters, NAME = number"),
     "params": ("table", f"model parameters, {' / '.join(PARAM_NAMES)} = number"),
     "objective": ("choice", ", ".join(OBJECTIVES)),
@@ -37,6 +38,7 @@ SCHEMA: dict[str, tuple[str, str]] = {
     "q": ("4 numbers", "weights of (s, s', l, l')"),
     "x0": ("4 numbers", "s, s', l [m], l' [m/s]"),
     "no_lift_off": (NUMBER, "N: the least normal force"),
+    "jumps": ("true or false", "min-time with flight phases"),
     "grip": (NUMBER, "friction coefficient"),
     "max_power": (NUMBER, "W"),
     **{name: (NUMBER, "model parameter") for name in PARAM_NAMES},

@@ -37,8 +37,10 @@ from pumptrack.ocp import (
     initial_guess,
     solve,
 )
-from pumptrack.scenarios import paper
+from pumptrack.scenarios import paper, roller_benchmark
 from pumptrack.view.animation import FORMATS as ANIMATION_FORMATS
+
+SCENARIOS = {roller_benchmark.NAME: roller_benchmark}
 
 
 def parser() -> argparse.ArgumentParser:
@@ -56,6 +58,12 @@ def parser() -> argparse.ArgumentParser:
         "(keys as the long options with underscores); the command line wins",
     )
     k = p.add_argument_group("track")
+    k.add_argument(
+        "--scenario",
+        choices=sorted(SCENARIOS),
+        help="a published problem's settings (track, masses, g, x0, bounds, target, min-time); "
+        "the command line wins",
+    )
     k.add_argument(
         "--track",
         metavar="NAME|FILE",
@@ -127,6 +135,13 @@ def parser() -> argparse.ArgumentParser:
         metavar=("S", "DS", "L", "DL"),
         help="initial state: s, s' [1/s] in the track's coordinate (paper: phi [rad]), "
         "l [m], l' [m/s] (paper: 0, pi/3, (l_min + l_max)/2, 0)",
+    )
+    g.add_argument(
+        "--jumps",
+        action="store_true",
+        default=None,
+        help="min-time: let the bike fly where the ground would have to pull and land with a "
+        "plastic impact (a multi-phase OCP; planar tracks; README, Jumps)",
     )
     g.add_argument(
         "--no-lift-off",
@@ -207,6 +222,9 @@ def options(argv: list[str] | None) -> dict:
     merged = {"backend": "native", "out": "results", "quiet": False, "figures": True,
               "svg": False, "animate": None}  # fmt: skip
     merged.update(config)
+    scenario = args.get("scenario") or config.get("scenario")
+    if scenario:
+        merged.update(SCENARIOS[scenario].solve_options())
     merged.update({k: v for k, v in args.items() if v is not None})
     return merged
 
@@ -398,7 +416,12 @@ def main(argv: list[str] | None = None) -> int:
         opts = options(argv)
         opts["argv"] = list(sys.argv[1:] if argv is None else argv)
         settings = settings_from(opts, None if opts["quiet"] else print)
-        status = run(opts, settings)
+        if opts.get("jumps"):
+            from pumptrack.hybrid import jump_cli
+
+            status = jump_cli.run(opts, settings)
+        else:
+            status = run(opts, settings)
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -3,7 +3,8 @@
 Top: the side view (x-z plane) of the track's line, the bike's and the rider's paths with the
 link drawn every 0.1 s, flights in colour, lift-offs and landings marked. Middle: the gap in
 flight and the normal force on the ground against time. Bottom: the bike's speed and the energy
-K + U against time. Flights are shaded in the lower panels.
+K + U against time. Flights are shaded in the lower panels. :func:`draw_rides` overlays several
+rides of one track (the passive and optimal ones of a solve with jumps): paths and speeds.
 """
 
 from __future__ import annotations
@@ -103,3 +104,47 @@ def write(out: Path, model: HybridModel, run: HybridRun, tab: RunTable) -> list[
     """ride.png and ride.svg in ``out``; the names written."""
     with mpl.rc_context(STYLE):
         return _save(draw(model, run, tab), out, "ride")
+
+
+#: Colours of the rides a comparison figure overlays, in order.
+RIDE_COLOURS = ("0.55", "#1b9e77", "#7570b3", "#e7298a")
+
+
+def draw_rides(model: HybridModel, rides: list[tuple[str, HybridRun, RunTable]]) -> Figure:
+    """Rides over the same track compared: the bike's path (top; flights drawn thick, lift-offs
+    and landings marked) and its speed against time (bottom; each ride's flights shaded)."""
+    fig = Figure(figsize=(7.5, 5.6))
+    top, bottom = fig.subplots(2, 1, gridspec_kw={"height_ratios": [1.4, 1]})
+    s = np.linspace(0.0, max(float(r.x[:, 0].max()) for _, r, _ in rides) + 0.2, 800)
+    line = model.track.jet(s, 1, "python")
+    top.fill_between(line[:, 0], line[:, 2], line[:, 2].min() - 0.1, color="0.92", lw=0)
+    top.plot(line[:, 0], line[:, 2], color=TRACK_COLOUR, lw=0.8)
+    for (label, run, tab), colour in zip(rides, RIDE_COLOURS, strict=False):
+        flying = run.mode == FLIGHT
+        top.plot(tab.bike[:, 0], np.where(flying, np.nan, tab.bike[:, 2]), color=colour, lw=1.2,
+                 label=f"{label}: T = {run.time_to_target:.4f} s")  # fmt: skip
+        top.plot(tab.bike[:, 0], np.where(flying, tab.bike[:, 2], np.nan), color=colour, lw=3.0,
+                 alpha=0.8)  # fmt: skip
+        for ev in run.events:
+            k = int(np.searchsorted(run.t, ev.t))
+            top.plot(tab.bike[k, 0], tab.bike[k, 2], "^" if ev.kind == LIFT_OFF else "v",
+                     color=colour, ms=6, mec="k", mew=0.5)  # fmt: skip
+        bottom.plot(run.t, tab.speed, color=colour, lw=1.2)
+        for p in run.phases:
+            if p.mode == FLIGHT and p.t1 > p.t0:
+                bottom.axvspan(p.t0, p.t1, color=colour, alpha=0.15, lw=0)
+    top.set_xlabel(f"{model.track.coordinate} [m]")
+    top.set_ylabel("bike height z [m]")
+    top.legend(loc="upper left", fontsize=7)
+    top.set_title("flights thick (^ lift-off, v landing)", fontsize=9)
+    bottom.set_xlabel("t [s]")
+    bottom.set_ylabel("bike speed [m/s] (flights shaded)")
+    fig.tight_layout()
+    return fig
+
+
+def write_rides(out: Path, model: HybridModel, rides: list[tuple[str, HybridRun, RunTable]],
+                stem: str = "rides") -> list[str]:  # fmt: skip
+    """The comparison figure as ``<stem>.png`` (and .svg) in ``out``; the names written."""
+    with mpl.rc_context(STYLE):
+        return _save(draw_rides(model, rides), out, stem)

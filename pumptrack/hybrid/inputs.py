@@ -2,7 +2,8 @@
 
 A file has a header with columns ``t`` [s] and ``u`` [m/s^2] (others are ignored, so a
 ``trajectory.csv`` of ``pumptrack.solve`` or ``pumptrack.simulate`` can be replayed); rows with
-an empty ``u`` are skipped. The input is held from its row on (zero-order hold, as the solver's
+an empty ``u`` are skipped; of rows at the same time (an event's two rows) the last one counts.
+The input is held from its row on (zero-order hold, as the solver's
 piecewise-constant u), the first value from t = 0 and the last one to the end of the run.
 """
 
@@ -68,8 +69,11 @@ def read(path: Path) -> InputSchedule:
             raise InputFileError(f"--u {path}: line {line}: not a number ({exc})") from exc
         if not (math.isfinite(t) and math.isfinite(u)):
             raise InputFileError(f"--u {path}: line {line}: t and u must be finite")
-        if times and t <= times[-1]:
-            raise InputFileError(f"--u {path}: line {line}: t = {t} s does not increase")
+        if times and t < times[-1]:
+            raise InputFileError(f"--u {path}: line {line}: t = {t} s goes back in time")
+        if times and t == times[-1]:  # an event's two rows: the later one holds from t on
+            values[-1] = u
+            continue
         times.append(t)
         values.append(u)
     if not times:

@@ -72,3 +72,18 @@ def settings() -> dict:
         "u_bounds": list(U_BOUNDS),
         "force_bounds_N": [b * reduced_mass() for b in U_BOUNDS],
     }
+
+
+def solve_options() -> dict:
+    """The scenario as ``pumptrack.solve`` options (defaults the command line overrides)."""
+    return {
+        "track": TRACK,
+        "m_b": PARAMS.m_b,
+        "m_r": PARAMS.m_r,
+        "g_grav": PARAMS.g_grav,
+        "x0": list(X0),
+        "l_bounds": list(L_BOUNDS),
+        "u_bounds": list(U_BOUNDS),
+        "target": TARGET,
+        "objective": "min-time",
+    }

@@ -1,0 +1,187 @@
+"""``python -m pumptrack.solve ... --objective min-time --jumps``: minimum time with flight.
+
+Solves :func:`pumptrack.hybrid.jump_solve.solve_with_jumps`, compares with the ground-only
+optima of :mod:`pumptrack.ocp` on the same target (the ground held down, N >= 0: what
+``--no-lift-off`` solves; and the ground allowed to pull: plain min-time), and writes to --out:
+trajectory.csv (the hybrid columns with ``phase``; replays through ``pumptrack.simulate --u``),
+summary.json (simulate's ``phases``/``events``, T, the sequences tried, the replay's agreement,
+the comparisons), rides.png/.svg (passive and optimal rides, flights marked) and report.md.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from pumptrack import ocp, provenance
+from pumptrack.cli_common import InputError
+from pumptrack.hybrid import output
+from pumptrack.hybrid.jump_solve import JumpSolution, replay, solve_with_jumps
+from pumptrack.hybrid.model import HybridModel, flight_unsupported
+from pumptrack.hybrid.simulator import H_DEFAULT, HybridRun, HybridSettings
+from pumptrack.ocp import OcpSettings
+
+#: Options a solve with jumps does not take, and why.
+REFUSED = {
+    "no_lift_off": "--no-lift-off forbids the flights --jumps allows (drop one of them)",
+    "grip": "--grip is not supported with --jumps",
+    "max_power": "--max-power is not supported with --jumps",
+    "warm_start": "--warm-start is not supported with --jumps",
+    "animate": "--animate is not supported with --jumps",
+    "laps": "--jumps solves min-time to a target, not laps",
+}
+
+
+def check(opts: dict, settings: OcpSettings) -> None:
+    """InputError (one line) for settings a solve with jumps does not support."""
+    if settings.objective != "min-time":
+        raise InputError(f"--jumps needs --objective min-time (got {settings.objective})")
+    for key, why in REFUSED.items():
+        if opts.get(key) is not None:
+            raise InputError(why)
+    if opts.get("solver") == "fatrop":
+        raise InputError("--jumps is solved with IPOPT: fatrop's stages need one state size")
+    if opts.get("hessian", "exact") != "exact":
+        raise InputError("--jumps uses the exact Hessian")
+    if why := flight_unsupported(settings.track):
+        raise InputError(f"--jumps: no flight on track '{settings.track.name}': {why}")
+
+
+def _event_gap(a: HybridRun, b: HybridRun) -> float | None:
+    """Largest difference of the event times of two runs [s] (None: different events)."""
+    if [e.kind for e in a.events] != [e.kind for e in b.events]:
+        return None
+    return max((abs(x.t - y.t) for x, y in zip(a.events, b.events, strict=True)), default=0.0)
+
+
+def _ride(model: HybridModel, run: HybridRun) -> dict:
+    return {"time_to_target": run.time_to_target,
+            "phases": [p.as_dict() for p in run.phases],
+            "events": [e.as_dict() for e in run.events]}  # fmt: skip
+
+
+def _candidate(model: HybridModel, c: JumpSolution) -> dict:
+    r = c.result
+    return {"start": c.start, "T": r.T, "consistent": c.consistent, "status": r.status,
+            "phase_durations": [ph.T for ph in r.phases],
+            "rounds": [x.as_dict() for x in c.rounds], **_ride(model, c.run)}  # fmt: skip
+
+
+def _ground_only(settings: OcpSettings, backend: str) -> dict:
+    """The ground-only min-time optima on the same target: held down (N >= 0) and pulling."""
+    out = {}
+    for name, floor in (("no_lift_off", 0.0), ("ground_pulls", None)):
+        res = ocp.solve(settings.with_(solver="ipopt", min_normal_force=floor), backend)
+        out[name] = {"T": res.T if res.success else None, "status": res.status,
+                     "iterations": res.iterations, "solve_seconds": res.solve_seconds}  # fmt: skip
+    return out
+
+
+def summarize(model: HybridModel, sol: JumpSolution, settings: OcpSettings,
+              ground: dict, argv: list[str] | None) -> dict:  # fmt: skip
+    """summary.json of a solve with jumps."""
+    r = sol.result
+    fine = replay(model, r, settings, h=min(H_DEFAULT, min(p.T / p.u.size for p in r.phases) / 2))
+    tab = output.table(model, sol.run)
+    hs = HybridSettings(h=max(p.T / p.u.size for p in r.phases), e=0.0, target=settings.target)
+    extra = {
+        "objective_kind": "min-time",
+        "jumps": True,
+        "T": r.T,
+        "ocp": {"status": r.status, "success": r.success, "iterations": r.iterations,
+                "iterations_all_rounds": sum(x.iterations for c in sol.candidates
+                                             for x in c.rounds),
+                "solve_seconds": r.solve_seconds, "build_seconds": r.build_seconds,
+                "solve_seconds_all": sum(x.solve_seconds for c in sol.candidates
+                                         for x in c.rounds),
+                "max_defect": r.max_defect, "min_normal_force_N": r.min_normal_force,
+                "min_gap_m": None if r.min_gap == float("inf") else r.min_gap,
+                "lift_off_normal_N": r.lift_off_normal, "intervals": list(r.plan.intervals),
+                "phase_durations": [ph.T for ph in r.phases], "start": sol.start,
+                "consistent": sol.consistent},  # fmt: skip
+        "sequences": [_candidate(model, c) for c in sol.candidates],
+        "replay": {**_ride(model, sol.replay), "h": hs.h,
+                   "time_difference_s": abs(sol.replay.time_to_target - r.T),
+                   "event_time_difference_s": _event_gap(sol.run, sol.replay)},  # fmt: skip
+        "replay_fine": {**_ride(model, fine), "h": fine.t[1] - fine.t[0],
+                        "time_difference_s": abs(fine.time_to_target - r.T),
+                        "event_time_difference_s": _event_gap(sol.run, fine)},  # fmt: skip
+        "passive": _ride(model, sol.passive),
+        "ground_only": ground,
+        "settings_ocp": settings.as_dict(),
+        "provenance": provenance.record(settings.track.spec.digest, argv),
+    }
+    return output.summarize(model, sol.run, tab, hs, extra)
+
+
+def table(summary: dict) -> str:
+    """The terminal lines."""
+    o, g = summary["ocp"], summary["ground_only"]
+    lines = [f"{p['mode']:<7} t = {p['t0']:.6f} .. {p['t1']:.6f} s, {summary['coordinate']} = "
+             f"{p['s0']:.4f} .. {p['s1']:.4f}" for p in summary["phases"]]  # fmt: skip
+    lines += [
+        f"minimal time with flight allowed: T = {summary['T']:.6f} s ({len(summary['events'])} "
+        f"events; sequence from the {o['start']} ride)",
+        *(f"  sequence from the {c['start']} ride: T = {c['T']:.6f} s, "
+          f"{sum(1 for p in c['phases'] if p['mode'] == 'flight')} flights, "
+          f"{'consistent' if c['consistent'] else 'NOT consistent'}"
+          for c in summary["sequences"]),
+        f"passive: {summary['passive']['time_to_target']:.6f} s; ground only, held down: "
+        f"{_t(g['no_lift_off']['T'])}; ground pulling: {_t(g['ground_pulls']['T'])}",
+        "replay through the simulator: T differs by "
+        f"{summary['replay']['time_difference_s']:.2e} s",
+        f"IPOPT {o['status']} in {o['iterations']} iterations, {o['solve_seconds']:.2f} s "
+        f"({o['iterations_all_rounds']} iterations, {o['solve_seconds_all']:.2f} s over all "
+        "sequences)",
+    ]
+    return "\n".join(lines)
+
+
+def _t(v: float | None) -> str:
+    return "infeasible" if v is None else f"{v:.6f} s"
+
+
+def report(summary: dict, figures: list[str]) -> str:
+    """report.md: the terminal lines and the figure."""
+    images = "".join(f"\n![{name}]({name})\n" for name in figures if name.endswith(".png"))
+    return f"# Minimum time with jumps\n\n```\n{table(summary)}\n```\n{images}"
+
+
+def run(opts: dict, settings: OcpSettings) -> int:
+    """Solve with jumps, compare, write the files; the exit status (0 solved, 1 not)."""
+    check(opts, settings)
+    out = Path(opts["out"])
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot create output folder {out}: {exc}") from exc
+    say = (lambda _: None) if opts["quiet"] else (lambda line: print(line, flush=True))
+    start = time.perf_counter()
+    try:
+        sol = solve_with_jumps(settings, opts["backend"], say)
+    except ValueError as exc:
+        raise InputError(str(exc)) from exc
+    model = HybridModel(settings.track, settings.params, opts["backend"])
+    say("pumptrack: the ground-only optima on the same target ...")
+    summary = summarize(model, sol, settings, _ground_only(settings, opts["backend"]),
+                        opts.get("argv"))  # fmt: skip
+    summary["wall_seconds"] = time.perf_counter() - start
+    output.write_trajectory(out / "trajectory.csv", model, sol.run, output.table(model, sol.run))
+    output.write_summary(out / "summary.json", summary)
+    written = ["trajectory.csv", "summary.json"]
+    if opts["figures"]:
+        from pumptrack.hybrid import figure
+
+        rides = [("passive", sol.passive)]
+        rides += [(f"optimum, {len(c.run.events) // 2} flight(s) (from the {c.start} ride)",
+                   c.run) for c in sol.candidates if c.result.success]  # fmt: skip
+        names = figure.write_rides(out, model, [(n, r, output.table(model, r)) for n, r in rides])
+        (out / "report.md").write_text(report(summary, names), encoding="utf-8")
+        written += [*names, "report.md"]
+    print(table(summary))
+    print(f"wrote {', '.join(written)} to {out}/")
+    if not (sol.result.success and sol.consistent):
+        print("error: no consistent optimum (see summary.json, sequences)", file=sys.stderr)
+        return 1
+    return 0

@@ -1,0 +1,274 @@
+"""Minimum time with jumps: a multi-phase multiple-shooting NLP over a given phase sequence.
+
+::
+
+    min  sum_k T_k + w_u sum_k h_k sum_j u_kj^2        h_k = T_k / N_k, T_k free
+    ground phase k:  x_{j+1} = F_ground(x_j, u_j; h_k),  N >= 0 at the four RK4 stages
+    flight phase k:  x_{j+1} = F_flight(x_j, u_j; h_k),  gap >= 0 at the four RK4 stages
+    lift-off (ground k -> flight k+1):  x^f_0 = (x^g_N with gap = gap' = 0),
+        N(x^g_N, u^g_last) >= 0 >= N(x^g_N, u^f_0)
+    landing (flight k -> ground k+1):  gap(x^f_N) = 0, gap'(x^f_N) <= 0,
+        x^g_0 = landing map (plastic impact) of (x^f_N, u^f_last)
+    x(0) = x0 on the ground, s at the end of the last phase = target, l and u within bounds.
+
+The lift-off rows say that the ground lets go when it would have to pull: N has fallen to 0 at
+the end of the ground phase (u continuous), or it jumps through 0 when u switches there (the
+rider unweights the bike: N is affine in u); the flight then starts with gap'' >= 0, as
+``gap'' = -N / ((m_b + m_r) nu_z)`` at a ground state. The sequence (modes and intervals) is
+given; :mod:`pumptrack.hybrid.jump_solve` takes it from the passive run and updates it.
+The solver is IPOPT (exact Hessian): fatrop's stage structure wants one state size.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from pumptrack import layout, objectives, path_constraints
+from pumptrack.arrays import FloatArray
+from pumptrack.hybrid.ocp_functions import PhaseFunctions
+from pumptrack.hybrid.simulator import FLIGHT, GROUND
+from pumptrack.ocp import OcpSettings, _Progress, _solver_options
+from pumptrack.path_constraints import PathLimits
+
+#: The kinds of constraint rows.
+DEFECT, GROUND_N, FLIGHT_GAP, JUNCTION, LIFT_OFF_N = range(5)
+#: Fewest shooting intervals of a phase.
+MIN_PHASE_INTERVALS = 8
+GROUND_IN_FLIGHT = list(layout.GROUND_IN_FLIGHT)
+
+
+@dataclass(frozen=True)
+class PhasePlan:
+    """A phase sequence: the modes (ground, flight, ...) and the intervals of each."""
+
+    modes: tuple[str, ...]
+    intervals: tuple[int, ...]
+
+    def __post_init__(self) -> None:
+        if not self.modes or self.modes[0] != GROUND:
+            raise ValueError("a phase plan starts on the ground")
+        if any(a == b for a, b in zip(self.modes, self.modes[1:], strict=False)):
+            raise ValueError(f"phases must alternate (plastic landings), got {self.modes}")
+
+    @classmethod
+    def spread(cls, modes: tuple[str, ...], durations: FloatArray, total: int) -> PhasePlan:
+        """``total`` intervals shared in proportion to the phases' durations (at least
+        MIN_PHASE_INTERVALS each)."""
+        d = np.asarray(durations, float)
+        n = np.maximum(MIN_PHASE_INTERVALS, np.round(total * d / d.sum()).astype(int))
+        return cls(tuple(modes), tuple(int(v) for v in n))
+
+
+@dataclass(frozen=True)
+class PhaseValues:
+    """One phase of a solution or guess: states (N+1, 4 or 6), inputs (N,), duration T [s]."""
+
+    mode: str
+    x: FloatArray
+    u: FloatArray
+    T: float
+
+
+@dataclass(frozen=True)
+class _Symbols:
+    mode: str
+    X: ca.MX
+    U: ca.MX
+    T: ca.MX
+
+
+@dataclass(frozen=True)
+class JumpNlp:
+    """A built multi-phase NLP and how to pack and read its decision vector."""
+
+    solver: ca.Function
+    lbw: FloatArray
+    ubw: FloatArray
+    lbg: FloatArray
+    ubg: FloatArray
+    row_kinds: FloatArray
+    plan: PhasePlan
+    settings: OcpSettings
+    build_seconds: float
+    callback: _Progress | None = None
+
+    def _sizes(self) -> list[tuple[int, int]]:
+        nx = {GROUND: layout.N_STATE, FLIGHT: layout.N_FLIGHT}
+        return [(nx[m], n) for m, n in zip(self.plan.modes, self.plan.intervals, strict=True)]
+
+    def pack(self, phases: list[PhaseValues]) -> FloatArray:
+        """w from the phases' values (:class:`PhaseValues`, the plan's sizes)."""
+        parts = []
+        for ph in phases:
+            parts += [np.asarray(ph.x, float).ravel(), np.asarray(ph.u, float), [ph.T]]
+        return np.concatenate(parts)
+
+    def unpack(self, w: FloatArray) -> list[PhaseValues]:
+        """The phases of a decision vector."""
+        out, k = [], 0
+        w = np.asarray(w, float).ravel()
+        for mode, (nx, n) in zip(self.plan.modes, self._sizes(), strict=True):
+            x = w[k : k + nx * (n + 1)].reshape(n + 1, nx)
+            k += nx * (n + 1)
+            u, T = w[k : k + n], float(w[k + n])
+            k += n + 1
+            out.append(PhaseValues(mode, x, u, T))
+        return out
+
+
+def _phase_rows(fns: PhaseFunctions, ph: _Symbols) -> list[tuple[ca.MX, float, float, int]]:
+    """A phase's defect and path rows: (expression, lower, upper, kind)."""
+    n = ph.U.shape[1]
+    H = ca.repmat(ph.T / n, 1, n)
+    if ph.mode == GROUND:
+        x_next = fns.ground_step.map(n)(ph.X[:, :n], ph.U, H)
+        limits = PathLimits(min_normal_force=0.0)
+        normal = path_constraints.rows(limits, fns.ground_path, ph.X, ph.U, H)[0][0]
+        path = (ca.vec(normal), 0.0, np.inf, GROUND_N)
+    else:
+        x_next, gaps = fns.flight.map(n)(ph.X[:, :n], ph.U, H)
+        path = (ca.vec(gaps), 0.0, np.inf, FLIGHT_GAP)
+    return [(ca.vec(ph.X[:, 1:] - x_next), 0.0, 0.0, DEFECT), path]
+
+
+def _junction_rows(
+    fns: PhaseFunctions, a: _Symbols, b: _Symbols
+) -> list[tuple[ca.MX, float, float, int]]:
+    """The rows joining phase a to phase b: lift-off or landing (module docstring)."""
+    end, u_end, u_next = a.X[:, -1], a.U[0, -1], b.U[0, 0]
+    if a.mode == GROUND:
+        return [
+            (b.X[GROUND_IN_FLIGHT, 0] - end, 0.0, 0.0, JUNCTION),
+            (fns.normal_force(end, u_end), 0.0, np.inf, LIFT_OFF_N),
+            (fns.normal_force(end, u_next), -np.inf, 0.0, LIFT_OFF_N),
+        ]
+    return [(b.X[:, 0] - fns.landing(end, u_end), 0.0, 0.0, JUNCTION)]
+
+
+def _bounds(settings: OcpSettings, plan: PhasePlan, nlp_pack: Callable) -> tuple:
+    """lbw, ubw: l and u bounds, x0, gap >= 0 in flight (0 at lift-off and at landing,
+    gap' <= 0 at landing), the target at the end, h_k >= MIN_STEP."""
+    lo, hi = [], []
+    last = len(plan.modes) - 1
+    for k, (mode, n) in enumerate(zip(plan.modes, plan.intervals, strict=True)):
+        nx = layout.N_STATE if mode == GROUND else layout.N_FLIGHT
+        il = layout.STATE_L if mode == GROUND else layout.FLIGHT_STATE.index("l")
+        xl, xu = np.full((n + 1, nx), -np.inf), np.full((n + 1, nx), np.inf)
+        xl[:, il], xu[:, il] = settings.l_bounds
+        if k == 0:
+            xl[0] = xu[0] = settings.initial_state
+        if mode == FLIGHT:
+            xl[:, layout.FLIGHT_GAP] = 0.0
+            xu[0, [layout.FLIGHT_GAP, layout.FLIGHT_DGAP]] = 0.0  # lift-off from the ground
+            if k < last:
+                xu[-1, layout.FLIGHT_GAP] = 0.0  # landing: on the surface, coming down
+                xu[-1, layout.FLIGHT_DGAP] = 0.0
+        if k == last:
+            xl[-1, 0] = xu[-1, 0] = settings.target
+        t_min = objectives.MIN_STEP * n
+        lo.append(PhaseValues(mode, xl, np.full(n, settings.u_bounds[0]), t_min))
+        hi.append(PhaseValues(mode, xu, np.full(n, settings.u_bounds[1]), np.inf))
+    return nlp_pack(lo), nlp_pack(hi)
+
+
+def build(
+    settings: OcpSettings,
+    plan: PhasePlan,
+    fns: PhaseFunctions,
+    progress: Callable[[str], None] | None = None,
+) -> JumpNlp:
+    """The multi-phase NLP of min-time ``settings`` over the phase sequence ``plan``."""
+    start = time.perf_counter()
+    phases = []
+    for k, (mode, n) in enumerate(zip(plan.modes, plan.intervals, strict=True)):
+        nx = layout.N_STATE if mode == GROUND else layout.N_FLIGHT
+        phases.append(_Symbols(mode, ca.MX.sym(f"X{k}", nx, n + 1), ca.MX.sym(f"U{k}", 1, n),
+                               ca.MX.sym(f"T{k}")))  # fmt: skip
+    # w per phase: the states node by node (x_0, x_1, ...), the inputs, T
+    parts = []
+    for ph in phases:
+        parts += [ca.vec(ph.X), ca.vec(ph.U), ph.T]
+    w = ca.vertcat(*parts)
+    rows = []
+    for ph in phases:
+        rows += _phase_rows(fns, ph)
+    for a, b in zip(phases, phases[1:], strict=False):
+        rows += _junction_rows(fns, a, b)
+    g = ca.vertcat(*(r[0] for r in rows))
+    lbg = np.concatenate([np.full(r[0].shape[0], r[1]) for r in rows])
+    ubg = np.concatenate([np.full(r[0].shape[0], r[2]) for r in rows])
+    kinds = np.concatenate([np.full(r[0].shape[0], r[3]) for r in rows])
+    cost = 0
+    for ph in phases:
+        cost += ph.T + settings.u_weight * ph.T / ph.U.shape[1] * ca.sumsqr(ph.U)
+    opts = _solver_options(settings.with_(solver="ipopt"), False, False, None)
+    callback = None
+    if progress is not None:
+        callback = _Progress(w.shape[0], g.shape[0], progress)
+        opts["iteration_callback"] = callback
+    solver = ca.nlpsol("pumptrack_jumps", "ipopt", {"x": w, "f": cost, "g": g}, opts)
+    shell = JumpNlp(solver, np.zeros(0), np.zeros(0), lbg, ubg, kinds, plan, settings, 0.0)
+    lbw, ubw = _bounds(settings, plan, shell.pack)
+    return JumpNlp(solver, lbw, ubw, lbg, ubg, kinds, plan, settings,
+                   time.perf_counter() - start, callback)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class JumpResult:
+    """A solve over one phase sequence."""
+
+    phases: list[PhaseValues]
+    plan: PhasePlan
+    objective: float
+    status: str
+    success: bool
+    iterations: int
+    solve_seconds: float
+    build_seconds: float
+    max_defect: float  #: largest continuity or junction defect
+    min_normal_force: float  #: smallest N at the ground phases' RK4 stages [N]
+    min_gap: float  #: smallest gap at the flight phases' RK4 stages [m] (inf: no flight)
+    lift_off_normal: list[tuple[float, float]]  #: per lift-off: N with the last ground u, next u
+
+    @property
+    def T(self) -> float:
+        """The time to the target [s]."""
+        return float(sum(ph.T for ph in self.phases))
+
+    def starts(self) -> FloatArray:
+        """Each phase's start time [s]."""
+        return np.concatenate([[0.0], np.cumsum([ph.T for ph in self.phases])[:-1]])
+
+
+def solve(nlp: JumpNlp, guess: list[PhaseValues]) -> JumpResult:
+    """Solve from ``guess`` (clipped into the bounds)."""
+    w0 = np.clip(nlp.pack(guess), nlp.lbw, nlp.ubw)
+    if nlp.callback is not None:
+        nlp.callback.restart()
+    start = time.perf_counter()
+    sol = nlp.solver(x0=w0, lbx=nlp.lbw, ubx=nlp.ubw, lbg=nlp.lbg, ubg=nlp.ubg)
+    seconds = time.perf_counter() - start
+    stats = nlp.solver.stats()
+    g = np.asarray(sol["g"]).ravel()
+    kinds = nlp.row_kinds
+    equal = (kinds == DEFECT) | (kinds == JUNCTION)
+    lift = g[kinds == LIFT_OFF_N].reshape(-1, 2)
+    return JumpResult(
+        phases=nlp.unpack(np.asarray(sol["x"])),
+        plan=nlp.plan,
+        objective=float(sol["f"]),
+        status=str(stats["return_status"]),
+        success=bool(stats["success"]),
+        iterations=int(stats["iter_count"]),
+        solve_seconds=seconds,
+        build_seconds=nlp.build_seconds,
+        max_defect=float(np.max(np.abs(g[equal]), initial=0.0)),
+        min_normal_force=float(np.min(g[kinds == GROUND_N], initial=np.inf)),
+        min_gap=float(np.min(g[kinds == FLIGHT_GAP], initial=np.inf)),
+        lift_off_normal=[(float(a), float(b)) for a, b in lift],
+    )
