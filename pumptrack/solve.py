@@ -415,13 +415,12 @@ def main(argv: list[str] | None = None) -> int:
     try:
         opts = options(argv)
         opts["argv"] = list(sys.argv[1:] if argv is None else argv)
-        settings = settings_from(opts, None if opts["quiet"] else print)
         if opts.get("jumps"):
             from pumptrack.hybrid import jump_cli
 
-            status = jump_cli.run(opts, settings)
-        else:
-            status = run(opts, settings)
+            jump_cli.check_options(opts)
+        settings = settings_from(opts, None if opts["quiet"] else print)
+        status = jump_cli.run(opts, settings) if opts.get("jumps") else run(opts, settings)
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -14,7 +14,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 from pumptrack import dynamics, tracks
-from pumptrack.hybrid import cli
+from pumptrack.hybrid import cli, inputs
 from pumptrack.hybrid.inputs import InputSchedule
 from pumptrack.hybrid.model import HybridModel
 from pumptrack.hybrid.simulator import (
@@ -149,7 +149,7 @@ def test_the_command_line_refuses_bad_input_in_one_line(args, message, tmp_path,
 
 
 def test_a_malformed_input_file_is_refused(tmp_path, capsys) -> None:
-    cases = (("t,v\n0,1\n", "columns t and u"), ("t,u\n0,1\n0,2\n", "increase"),
+    cases = (("t,v\n0,1\n", "columns t and u"), ("t,u\n0,1\n-1,2\n", "goes back in time"),
              ("t,u\n0.5,1\n", "must be <= 0"), ("t,u\n0,x\n", "not a number"))  # fmt: skip
     for text, message in cases:
         path = tmp_path / "u.csv"
@@ -157,6 +157,14 @@ def test_a_malformed_input_file_is_refused(tmp_path, capsys) -> None:
         code = cli.main(["--track", "rollers", "--u", str(path), "--out", str(tmp_path / "o")])
         err = capsys.readouterr().err.strip()
         assert code == 2 and err.startswith("error: --u") and message in err
+
+
+def test_an_events_two_rows_replay_with_the_later_value(tmp_path) -> None:
+    """A trajectory.csv gives two rows at an event's time: the later one holds from then on."""
+    path = tmp_path / "u.csv"
+    path.write_text("t,u\n0,1\n0.5,2\n0.5,3\n1,4\n")
+    schedule = inputs.read(path)
+    assert [schedule.at(t) for t in (0.0, 0.49, 0.5, 0.9, 1.0)] == [1, 1, 3, 3, 4]
 
 
 def test_the_command_writes_phases_events_and_the_time_to_target(tmp_path) -> None:

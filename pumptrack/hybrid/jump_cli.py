@@ -33,10 +33,12 @@ REFUSED = {
 }
 
 
-def check(opts: dict, settings: OcpSettings) -> None:
-    """InputError (one line) for settings a solve with jumps does not support."""
-    if settings.objective != "min-time":
-        raise InputError(f"--jumps needs --objective min-time (got {settings.objective})")
+def check_options(opts: dict) -> None:
+    """InputError (one line) for options a solve with jumps does not support."""
+    if opts.get("objective") != "min-time":
+        raise InputError(
+            f"--jumps needs --objective min-time (got {opts.get('objective') or 'distance'})"
+        )
     for key, why in REFUSED.items():
         if opts.get(key) is not None:
             raise InputError(why)
@@ -44,6 +46,10 @@ def check(opts: dict, settings: OcpSettings) -> None:
         raise InputError("--jumps is solved with IPOPT: fatrop's stages need one state size")
     if opts.get("hessian", "exact") != "exact":
         raise InputError("--jumps uses the exact Hessian")
+
+
+def check(settings: OcpSettings) -> None:
+    """InputError (one line) when the track has no flight model."""
     if why := flight_unsupported(settings.track):
         raise InputError(f"--jumps: no flight on track '{settings.track.name}': {why}")
 
@@ -150,7 +156,7 @@ def report(summary: dict, figures: list[str]) -> str:
 
 def run(opts: dict, settings: OcpSettings) -> int:
     """Solve with jumps, compare, write the files; the exit status (0 solved, 1 not)."""
-    check(opts, settings)
+    check(settings)
     out = Path(opts["out"])
     try:
         out.mkdir(parents=True, exist_ok=True)

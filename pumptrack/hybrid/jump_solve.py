@@ -21,11 +21,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pumptrack import layout
 from pumptrack.hybrid.inputs import InputSchedule
 from pumptrack.hybrid.model import HybridModel, embed, ground_part
 from pumptrack.hybrid.ocp import JumpResult, PhasePlan, PhaseValues, build, solve
 from pumptrack.hybrid.ocp_functions import PhaseFunctions, phase_functions
 from pumptrack.hybrid.simulator import (
+    FLIGHT,
     GROUND,
     LANDING,
     LIFT_OFF,
@@ -41,6 +43,10 @@ from pumptrack.ocp import OcpSettings
 MAX_ROUNDS = 5
 #: A phase of a run shorter than this [s] does not count (a lift-off at the landing instant).
 MIN_PHASE = 1e-9
+#: A flight whose gap stays below this [m] (a micrometre) is grazing contact, not a flight: a
+#: replay at a finer step than the optimum's sees N dip below 0 by rounding-sized amounts
+#: where the optimum rides at N = 0 (measured: 1.1e-9 m at half the step).
+MIN_GAP = 1e-6
 
 
 @dataclass(frozen=True)
@@ -80,15 +86,24 @@ class JumpSolution:
     candidates: list[JumpSolution] = field(default_factory=list)
 
 
+def _height(run: HybridRun, phase: Phase) -> float:
+    """The highest gap of a flight phase [m]."""
+    rows = (run.mode == FLIGHT) & (run.t >= phase.t0) & (run.t <= phase.t1)
+    return float(np.max(run.x[rows, layout.FLIGHT_GAP], initial=0.0))
+
+
 def phases_of(run: HybridRun) -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
-    """A run's phase modes with their start and end times, instants dropped and neighbours of
-    the same mode merged."""
+    """A run's phase modes with their start and end times: instants dropped, flights that never
+    rise above MIN_GAP counted as ground (N touched 0 where the ground held the bike on its
+    own), neighbours of the same mode merged."""
     modes: list[str] = []
     t0: list[float] = []
     t1: list[float] = []
     for p in run.phases:
         if p.t1 - p.t0 <= MIN_PHASE:
             continue
+        if p.mode == FLIGHT and _height(run, p) <= MIN_GAP:
+            p = Phase(GROUND, p.t0, p.t1, p.s0, p.s1)  # grazing: the bike never left
         if modes and modes[-1] == p.mode:
             t1[-1] = p.t1
             continue

@@ -12,7 +12,10 @@ against the exact one is the integrator's (O(h^4); measured in the tests and the
 At a landing the impact law (:mod:`derive.impact`) maps the flight state to the state after it:
 with e = 0 the ground phase, with e > 0 a rebound; a rebound slower than :data:`REST_SPEED` is
 taken as plastic (no Zeno cascade of ever shorter hops). If the ground would have to pull at
-once (N < 0 just after landing), the bike lifts off again at the same instant.
+once (N < 0 just after landing), the bike lifts off again at the same instant. Where N only
+touches 0 (grazing contact: the bike that has just lifted off would pass below the surface
+within the step), the ground keeps the bike for the step: a lift-off and a landing with no
+energy change at the same instant.
 """
 
 from __future__ import annotations
@@ -193,6 +196,7 @@ class _Rollout:
         self.pulls: list[tuple[float, float]] = []
         self.pull_start: float | None = None
         self.time_to_target: float | None = None
+        self.held_at: float | None = None  #: when the ground last kept a touching bike
 
     def step(self, mode: str, xf: np.ndarray, u: float, dt: float) -> np.ndarray:
         if mode == FLIGHT:
@@ -236,6 +240,9 @@ class _Rollout:
                 if f(nxt) <= 0.0 and (f(xf) > 0.0 or (k == LANDING and rising))
             }
             if mode == FLIGHT and LANDING not in hit and nxt[layout.FLIGHT_GAP] < 0.0:
+                if xf[layout.FLIGHT_GAP] == 0.0 and xf[layout.FLIGHT_DGAP] == 0.0:
+                    mode, xf = self.touch(t, xf, u)
+                    continue
                 raise RuntimeError(f"the bike passed below the surface at t = {t} s unnoticed")
             if not hit:
                 t, xf = t_next, nxt
@@ -277,11 +284,21 @@ class _Rollout:
                 return self.handle(LANDING, t, xf, u)
             return mode, xf
         pulling = self.model.normal_force(ground_part(xf), u) < 0.0
-        if pulling and self.settings.jumps:
+        if pulling and self.settings.jumps and self.held_at != t:
             return self.handle(LIFT_OFF, t, xf, u)
         if not self.settings.jumps and pulling != (self.pull_start is not None):
             return self.handle("pull", t, xf, u)
         return mode, xf
+
+    def touch(self, t: float, xf: np.ndarray, u: float) -> tuple[str, np.ndarray]:
+        """A bike that has just lifted off (gap = gap' = 0) would pass below the surface within
+        the step: N only touched 0 (or dipped below it by rounding) and the ground keeps the
+        bike. Recorded as a landing with no energy change at the same instant; the bike stays
+        on the ground at least for the next step."""
+        self.events.append(Event(LANDING, t, float(xf[0]), 0.0, 0.0, 0.0))
+        self.rows.add(t, xf, u, GROUND, new_phase=True)
+        self.held_at = t
+        return GROUND, xf
 
     def lift_off(self, t: float, xf: np.ndarray, u: float) -> str:
         self.events.append(Event(LIFT_OFF, t, float(xf[0]), 0.0))

@@ -1,0 +1,149 @@
+"""Minimum time with jumps on the roller benchmark: the optimum's constraints, its replay
+through the event-driven simulator, the comparisons, and the command line's refusals."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from pumptrack import ocp, solve, tracks
+from pumptrack.hybrid import cli as simulate_cli
+from pumptrack.hybrid import jump_solve
+from pumptrack.hybrid.model import HybridModel
+from pumptrack.hybrid.simulator import FLIGHT, GROUND, LANDING
+from pumptrack.scenarios import roller_benchmark as bench
+
+#: Intervals of the test problem (the README's runs have the default 500).
+N_TEST = 200
+
+
+@pytest.fixture(scope="module")
+def settings() -> ocp.OcpSettings:
+    return ocp.OcpSettings(objective="min-time", track=tracks.load("rollers"), params=bench.PARAMS,
+                           x0=bench.X0, l_bounds=bench.L_BOUNDS, u_bounds=bench.U_BOUNDS,
+                           target=bench.TARGET, intervals=N_TEST, solver="ipopt")  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def solution(settings: ocp.OcpSettings) -> jump_solve.JumpSolution:
+    return jump_solve.solve_with_jumps(settings)
+
+
+def _by_start(solution: jump_solve.JumpSolution, start: str) -> jump_solve.JumpSolution:
+    return next(c for c in solution.candidates if c.start == start)
+
+
+def test_every_sequence_optimum_keeps_its_constraints(
+    solution: jump_solve.JumpSolution, settings: ocp.OcpSettings
+) -> None:
+    """Defects <= 1e-8, N >= 0 at the ground stages, gap >= 0 at the flight stages, the
+    lift-off's N falling through 0, landing on the surface from above, the target reached."""
+    assert len(solution.candidates) == 2
+    for c in solution.candidates:
+        r = c.result
+        assert r.success and c.consistent
+        assert r.max_defect <= 1e-8
+        assert r.min_normal_force >= -1e-8
+        assert r.min_gap >= -1e-8
+        for before, after in r.lift_off_normal:
+            assert before >= -1e-8 and after <= 1e-8
+        for ph in r.phases:
+            assert ph.T > 0
+            lo, hi = settings.l_bounds
+            assert np.all((ph.x[:, -2] >= lo - 1e-9) & (ph.x[:, -2] <= hi + 1e-9))
+        for a in r.phases[:-1]:
+            if a.mode == FLIGHT:
+                assert abs(a.x[-1, 2]) <= 1e-9 and a.x[-1, 3] < 0  # landing from above
+        assert r.phases[-1].x[-1, 0] == pytest.approx(settings.target, abs=1e-9)
+
+
+def test_the_passive_sequence_flies_and_loses_energy_at_landing(
+    solution: jump_solve.JumpSolution,
+) -> None:
+    """The optimum over ground-flight-ground flies (not a vanished phase) and its landing costs
+    the energy the impact law gives (K+ - K- < 0, the run's energy account closes)."""
+    c = _by_start(solution, "passive")
+    assert tuple(ph.mode for ph in c.result.phases) == (GROUND, FLIGHT, GROUND)
+    flight = c.result.phases[1]
+    assert flight.T > 0.1 and np.max(flight.x[:, 2]) > 0.05
+    (landing,) = [e for e in c.run.events if e.kind == LANDING]
+    assert landing.energy_change < -100.0
+
+
+def test_replay_through_the_simulator_agrees(
+    solution: jump_solve.JumpSolution, settings: ocp.OcpSettings
+) -> None:
+    """With the optimum's own steps the simulator integrates exactly what the NLP did, so T and
+    the events agree to the defects and the root finder (1e-9 s); with half the step (h^4
+    smaller RK4 error) T moves by the grid's discretisation error only (< 1e-6 s)."""
+    model = HybridModel(settings.track, settings.params)
+    for c in solution.candidates:
+        r = c.result
+        same = jump_solve.replay(model, r, settings)
+        assert jump_solve.phases_of(same)[0] == tuple(ph.mode for ph in r.phases)
+        assert same.time_to_target == pytest.approx(r.T, abs=1e-9)
+        for a, b in zip(c.run.events, same.events, strict=True):
+            assert a.kind == b.kind and abs(a.t - b.t) < 1e-9
+        half = min(ph.T / ph.u.size for ph in r.phases) / 2
+        fine = jump_solve.replay(model, r, settings, h=half)
+        assert jump_solve.phases_of(fine)[0] == tuple(ph.mode for ph in r.phases)
+        assert abs(fine.time_to_target - r.T) < 1e-6
+
+
+def test_optimum_beats_passive_and_matches_the_ground_only_solver(
+    solution: jump_solve.JumpSolution, settings: ocp.OcpSettings
+) -> None:
+    """Every sequence's optimum beats the passive ride (1.398 s); the optimum with flight allowed
+    is no slower than the ground-only one of pumptrack.ocp (N >= 0, a different NLP), and its
+    ground-only sequence reproduces that one."""
+    held = ocp.solve(settings.with_(min_normal_force=0.0))
+    assert held.success
+    passive = solution.passive.time_to_target
+    assert passive == pytest.approx(1.398254, abs=1e-6)
+    for c in solution.candidates:
+        assert c.result.T < passive
+    assert solution.result.T <= held.T + 1e-9
+    assert _by_start(solution, "ground only").result.T == pytest.approx(held.T, abs=1e-8)
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--objective", "distance"], "--jumps needs --objective min-time"),
+        (["--no-lift-off"], "--no-lift-off forbids the flights"),
+        (["--solver", "fatrop"], "fatrop"),
+        (["--track", "paper"], "no flight on track 'paper'"),
+    ],
+)
+def test_bad_settings_are_refused_in_one_line(extra, message, tmp_path, capsys) -> None:
+    argv = ["--scenario", "roller-benchmark", "--jumps", "--quiet", "--out", str(tmp_path)]
+    if "--track" in extra:
+        argv += ["--x0", "0", "1", "0.4", "0"]
+    assert solve.main(argv + extra) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err
+
+
+def test_command_line_writes_a_replayable_optimum(tmp_path, capsys) -> None:
+    """solve --jumps writes simulate's keys and a trajectory.csv with a phase column that
+    pumptrack.simulate --u replays to the same time."""
+    out = tmp_path / "opt"
+    argv = ["--scenario", "roller-benchmark", "--jumps", "--N", "120", "--quiet",
+            "--no-figures", "--out", str(out)]  # fmt: skip
+    assert solve.main(argv) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert {"phases", "events", "T", "time_to_target", "sequences", "ground_only"} <= set(summary)
+    assert summary["phases"][-1]["t1"] == pytest.approx(summary["T"], abs=1e-12)
+    header = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
+    assert header[:2] == ["t", "phase"]
+    h = summary["replay"]["h"]
+    again = tmp_path / "replay"
+    assert simulate_cli.main(["--scenario", "roller-benchmark", "--jumps", "--quiet",
+                              "--no-figures", "--u", str(out / "trajectory.csv"), "--h", str(h),
+                              "--out", str(again)]) == 0  # fmt: skip
+    replayed = json.loads((again / "summary.json").read_text())
+    assert replayed["time_to_target"] == pytest.approx(summary["T"], abs=1e-9)
+    assert [e["kind"] for e in replayed["events"]] == [e["kind"] for e in summary["events"]]
+    capsys.readouterr()
