@@ -31,7 +31,7 @@ from pumptrack.tracks import spec_of
 REPO = Path(__file__).resolve().parents[1]
 SECTIONS = (
     "machine", "plan", "ocp", "dynamics", "floor", "pipeline", "tracks", "limits", "figures",
-    "sweep", "objectives", "targets", "notes",
+    "sweep", "objectives", "jumps", "targets", "notes",
 )  # fmt: skip
 OCP_CONTENDERS = ("native", "native_lbfgs", "sx_vm", "mx_vm", "jit-O1")
 #: stats whose median must be strictly positive (the others may be 0, e.g. no Hessian calls)

@@ -1,6 +1,6 @@
 """``python -m pumptrack.bench``: the native path against CasADi's own evaluators, same problem.
 
-Nine benchmarks (issues 6, 9, 11, 13 and 14 and the OCP limits), written to
+Ten benchmarks (issues 6, 9, 11, 12, 13 and 14 and the OCP limits), written to
 ``OUT/results.json`` and ``OUT/results.md``:
 
 1. the paper's OCP solve: native externals, CasADi SX/MX on CasADi's virtual machine, and the
@@ -19,14 +19,17 @@ Nine benchmarks (issues 6, 9, 11, 13 and 14 and the OCP limits), written to
 8. parameter sweeps on Dask: points per second with 1 and 2 local workers, the per-point
    overhead against an in-process solve, and the warm starts' savings;
 9. the objectives and solvers: the paper's fixed-T problem and minimum lap time, the minimum
-   time on the rollers and the oval, each with IPOPT and fatrop (``objectives_bench``).
+   time on the rollers and the oval, each with IPOPT and fatrop (``objectives_bench``);
+10. minimum time with jumps on the roller benchmark: the multi-phase NLP with a flight, and
+    over one ground phase, against pumptrack.ocp's ground-only min-time (``jumps_bench``).
 
 The machines are shared and noisy, so every comparison runs in this one process (the pipeline
 from subprocesses it starts), alternating the contenders in a rotating order, repeated; the
 tables give medians and min-max. ``--quick`` runs tiny sizes once (for the test).
 ``--only figures`` runs benchmark 7 alone (its table, target and notes stand alone) into
 ``OUT/figures.json`` and ``OUT/figures.md``, leaving results.json as it is; ``--only
-objectives`` runs benchmark 9 so, into ``OUT/objectives.json`` and ``OUT/objectives.md``.
+objectives`` runs benchmark 9 so, into ``OUT/objectives.json`` and ``OUT/objectives.md``, and
+``--only jumps`` benchmark 10 into ``OUT/jumps.json`` and ``OUT/jumps.md``.
 """
 
 from __future__ import annotations
@@ -39,6 +42,7 @@ from pathlib import Path
 
 from pumptrack.bench.dynamics_speed import dynamics_bench
 from pumptrack.bench.figures_bench import figures_bench
+from pumptrack.bench.jumps_bench import jumps_bench
 from pumptrack.bench.limits_bench import limits_bench
 from pumptrack.bench.machine import machine
 from pumptrack.bench.markdown import markdown
@@ -53,12 +57,13 @@ from pumptrack.bench.tracks_bench import tracks_bench
 from pumptrack.sources import REPO
 
 #: The benchmarks by name, in the order of a full run; the ones --only can run alone.
-BENCHMARKS = ("ocp", "dynamics", "pipeline", "tracks", "limits", "figures", "sweep", "objectives")
-ALONE = ("figures", "objectives")
+BENCHMARKS = ("ocp", "dynamics", "pipeline", "tracks", "limits", "figures", "sweep", "objectives",
+              "jumps")  # fmt: skip
+ALONE = ("figures", "objectives", "jumps")
 
 
 def run(plan: Plan, only: str | None = None) -> dict:
-    """All nine benchmarks (or ``only`` one), the targets and the notes."""
+    """All ten benchmarks (or ``only`` one), the targets and the notes."""
     results: dict = {
         "machine": machine(),
         "plan": {
@@ -89,6 +94,8 @@ def run(plan: Plan, only: str | None = None) -> dict:
             results["sweep"] = sweep_bench(plan, Path(tmp))
         if "objectives" in wanted:
             results["objectives"] = objectives_bench(plan)
+        if "jumps" in wanted:
+            results["jumps"] = jumps_bench(plan)
     results["targets"] = targets(results)
     results["notes"] = notes(results)
     return results

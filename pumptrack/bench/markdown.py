@@ -280,6 +280,20 @@ def objective_rows(r: dict) -> list[list[str]]:
     return rows
 
 
+def jumps_rows(r: dict) -> list[list[str]]:
+    """Table rows of benchmark 10: minimum time with jumps."""
+    return [
+        [
+            f"min-time with jumps (N={e['N']}): {e['label']}",
+            fmt(e["solve_s"], " s"),
+            f"{e['vs_baseline']:.2f}x",
+            f"set-up {fmt(e['setup_s'])} s; {e['iterations']['median']:.0f} it; "
+            f"T = {e['T']:.6f} s" + ("" if e["success"] else " **failed**"),
+        ]
+        for e in r["jumps"].values()
+    ]
+
+
 #: Which rows each benchmark's section adds, in the table's order.
 SECTION_ROWS = (
     ("ocp", ocp_rows),
@@ -290,6 +304,7 @@ SECTION_ROWS = (
     ("figures", figures_rows),
     ("sweep", sweep_rows),
     ("objectives", objective_rows),
+    ("jumps", jumps_rows),
 )
 
 
