@@ -10,7 +10,7 @@ import pytest
 
 from pumptrack import ocp, solve, tracks
 from pumptrack.hybrid import cli as simulate_cli
-from pumptrack.hybrid import jump_solve
+from pumptrack.hybrid import jump_solve, jump_starts
 from pumptrack.hybrid.model import HybridModel
 from pumptrack.hybrid.simulator import FLIGHT, GROUND, LANDING
 from pumptrack.scenarios import roller_benchmark as bench
@@ -40,7 +40,7 @@ def test_every_sequence_optimum_keeps_its_constraints(
 ) -> None:
     """Defects <= 1e-8, N >= 0 at the ground stages, gap >= 0 at the flight stages, the
     lift-off's N falling through 0, landing on the surface from above, the target reached."""
-    assert len(solution.candidates) == 2
+    assert [c.start for c in solution.candidates] == ["passive", "ground only", "grazing"]
     for c in solution.candidates:
         r = c.result
         assert r.success and c.consistent
@@ -77,18 +77,22 @@ def test_replay_through_the_simulator_agrees(
 ) -> None:
     """With the optimum's own steps the simulator integrates exactly what the NLP did, so T and
     the events agree to the defects and the root finder (1e-9 s); with half the step (h^4
-    smaller RK4 error) T moves by the grid's discretisation error only (< 1e-6 s)."""
+    smaller RK4 error) T moves by the grid's discretisation error only (< 1e-6 s). The grazing
+    start's flights land at almost no normal speed, where a landing's time is fixed only to
+    about sqrt(gap error / gap''): its replay is held to the phases and T."""
     model = HybridModel(settings.track, settings.params)
     for c in solution.candidates:
         r = c.result
+        modes = tuple(ph.mode for ph in r.phases)
         same = jump_solve.replay(model, r, settings)
-        assert jump_solve.phases_of(same)[0] == tuple(ph.mode for ph in r.phases)
-        assert same.time_to_target == pytest.approx(r.T, abs=1e-9)
-        for a, b in zip(c.run.events, same.events, strict=True):
-            assert a.kind == b.kind and abs(a.t - b.t) < 1e-9
+        assert jump_starts.phases_of(same)[0] == modes
+        assert same.time_to_target == pytest.approx(r.T, abs=1e-9 if c.start != "grazing" else 1e-6)
+        if c.start != "grazing":
+            for a, b in zip(c.run.events, same.events, strict=True):
+                assert a.kind == b.kind and abs(a.t - b.t) < 1e-9
         half = min(ph.T / ph.u.size for ph in r.phases) / 2
         fine = jump_solve.replay(model, r, settings, h=half)
-        assert jump_solve.phases_of(fine)[0] == tuple(ph.mode for ph in r.phases)
+        assert jump_starts.phases_of(fine)[0] == modes
         assert abs(fine.time_to_target - r.T) < 1e-6
 
 
@@ -130,7 +134,7 @@ def test_command_line_writes_a_replayable_optimum(tmp_path, capsys) -> None:
     """solve --jumps writes simulate's keys and a trajectory.csv with a phase column that
     pumptrack.simulate --u replays to the same time."""
     out = tmp_path / "opt"
-    argv = ["--scenario", "roller-benchmark", "--jumps", "--N", "120", "--quiet",
+    argv = ["--scenario", "roller-benchmark", "--jumps", "--N", "100", "--quiet",
             "--no-figures", "--out", str(out)]  # fmt: skip
     assert solve.main(argv) == 0
     summary = json.loads((out / "summary.json").read_text())

@@ -18,9 +18,9 @@ import time
 from pumptrack import ocp
 from pumptrack.bench.plan import Plan
 from pumptrack.bench.timing import Run, alternate, stat
-from pumptrack.hybrid import jump_solve
+from pumptrack.hybrid import jump_starts
 from pumptrack.hybrid.model import HybridModel
-from pumptrack.hybrid.ocp import PhasePlan, build, solve
+from pumptrack.hybrid.ocp import build, solve
 from pumptrack.hybrid.ocp_functions import phase_functions
 from pumptrack.scenarios import roller_benchmark as bench
 from pumptrack.tracks import load
@@ -37,20 +37,19 @@ def settings_for(plan: Plan) -> ocp.OcpSettings:
     )  # fmt: skip
 
 
-def _multi_phase(settings: ocp.OcpSettings, start: str) -> Run:
+def _multi_phase(settings: ocp.OcpSettings, jumps: bool) -> Run:
     model = HybridModel(settings.track, settings.params)
     fns = phase_functions(settings.params, settings.track)
-    source = jump_solve.starts(model, settings)[start]
-    modes, t0, t1 = jump_solve.phases_of(source)
-    phases = PhasePlan.spread(modes, t1 - t0, settings.N)
+    start = jump_starts.from_run("", jump_starts.passive_run(model, settings, jumps), settings)
 
     def run() -> dict[str, float]:
         start_s = time.perf_counter()
-        nlp = build(settings, phases, fns)
+        nlp = build(settings, start.plan, fns)
         setup = time.perf_counter() - start_s
-        r = solve(nlp, jump_solve.guess_from_run(source, phases))
+        r = solve(nlp, start.guess)
         return {"setup_s": setup, "solve_s": r.solve_seconds, "iterations": r.iterations,
-                "T": r.T, "success": float(r.success), "phases": len(phases.modes)}  # fmt: skip
+                "T": r.T, "success": float(r.success),
+                "phases": len(start.plan.modes)}  # fmt: skip
 
     return run
 
@@ -78,8 +77,8 @@ LABELS = {
 def jumps_bench(plan: Plan) -> dict:
     """Set-up and solve time, iterations and T of each contender, solve time vs the baseline."""
     settings = settings_for(plan)
-    runs = {"flight": _multi_phase(settings, "passive"),
-            "held": _multi_phase(settings, "ground only"), "baseline": _baseline(settings)}
+    runs = {"flight": _multi_phase(settings, True), "held": _multi_phase(settings, False),
+            "baseline": _baseline(settings)}  # fmt: skip
     for r in runs.values():  # warm up: libraries, IPOPT, the externals
         r()
     samples = alternate(runs, plan.repeats)

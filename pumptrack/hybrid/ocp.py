@@ -181,8 +181,10 @@ def build(
     plan: PhasePlan,
     fns: PhaseFunctions,
     progress: Callable[[str], None] | None = None,
+    options: dict | None = None,
 ) -> JumpNlp:
-    """The multi-phase NLP of min-time ``settings`` over the phase sequence ``plan``."""
+    """The multi-phase NLP of min-time ``settings`` over the phase sequence ``plan``;
+    ``options``: IPOPT options merged into the settings' ones."""
     start = time.perf_counter()
     phases = []
     for k, (mode, n) in enumerate(zip(plan.modes, plan.intervals, strict=True)):
@@ -206,7 +208,8 @@ def build(
     cost = 0
     for ph in phases:
         cost += ph.T + settings.u_weight * ph.T / ph.U.shape[1] * ca.sumsqr(ph.U)
-    opts = _solver_options(settings.with_(solver="ipopt"), False, False, None)
+    opts = _solver_options(settings.with_(solver="ipopt"), False, False,
+                           {"ipopt": options} if options else None)  # fmt: skip
     callback = None
     if progress is not None:
         callback = _Progress(w.shape[0], g.shape[0], progress)
