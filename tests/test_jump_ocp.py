@@ -76,20 +76,22 @@ def test_replay_through_the_simulator_agrees(
     solution: jump_solve.JumpSolution, settings: ocp.OcpSettings
 ) -> None:
     """With the optimum's own steps the simulator integrates exactly what the NLP did, so T and
-    the events agree to the defects and the root finder (1e-9 s); with half the step (h^4
-    smaller RK4 error) T moves by the grid's discretisation error only (< 1e-6 s). The grazing
-    start's flights land at almost no normal speed, where a landing's time is fixed only to
-    about sqrt(gap error / gap''): its replay is held to the phases and T."""
+    the events agree to what the defects left (each <= max_defect, N of them, amplified at most
+    tenfold along the ride) and the root finder (1e-12 s); with half the step (h^4 smaller RK4
+    error) T moves by the grid's discretisation error only (< 1e-6 s). The grazing start's
+    flights land at almost no normal speed, where a landing's time is fixed only to about
+    sqrt(gap error / gap''): its replay is held to the phases and T (1e-6 s)."""
     model = HybridModel(settings.track, settings.params)
     for c in solution.candidates:
         r = c.result
         modes = tuple(ph.mode for ph in r.phases)
+        tol = 1e-9 + 10 * sum(r.plan.intervals) * r.max_defect  # 1e-9 .. 5e-7 measured
         same = jump_solve.replay(model, r, settings)
         assert jump_starts.phases_of(same)[0] == modes
-        assert same.time_to_target == pytest.approx(r.T, abs=1e-9 if c.start != "grazing" else 1e-6)
+        assert same.time_to_target == pytest.approx(r.T, abs=tol if c.start != "grazing" else 1e-6)
         if c.start != "grazing":
             for a, b in zip(c.run.events, same.events, strict=True):
-                assert a.kind == b.kind and abs(a.t - b.t) < 1e-9
+                assert a.kind == b.kind and abs(a.t - b.t) < tol
         half = min(ph.T / ph.u.size for ph in r.phases) / 2
         fine = jump_solve.replay(model, r, settings, h=half)
         assert jump_starts.phases_of(fine)[0] == modes

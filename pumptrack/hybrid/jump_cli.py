@@ -128,8 +128,8 @@ def table(summary: dict) -> str:
              f"{p['s0']:.4f} .. {p['s1']:.4f}" for p in summary["phases"]]  # fmt: skip
     lines += [
         f"minimal time with flight allowed: T = {summary['T']:.6f} s ({len(summary['events'])} "
-        f"events; sequence from the {o['start']} ride)",
-        *(f"  sequence from the {c['start']} ride: T = {c['T']:.6f} s, "
+        f"events; from the {o['start']} start)",
+        *(f"  from the {c['start']} start: T = {c['T']:.6f} s, "
           f"{sum(1 for p in c['phases'] if p['mode'] == 'flight')} flights, "
           f"{'consistent' if c['consistent'] else 'NOT consistent'}"
           for c in summary["sequences"]),
@@ -180,7 +180,7 @@ def run(opts: dict, settings: OcpSettings) -> int:
         from pumptrack.hybrid import figure
 
         rides = [("passive", sol.passive)]
-        rides += [(f"optimum, {len(c.run.events) // 2} flight(s) (from the {c.start} ride)",
+        rides += [(f"optimum, {len(c.run.events) // 2} flight(s) (from the {c.start} start)",
                    c.run) for c in sol.candidates if c.result.success]  # fmt: skip
         names = figure.write_rides(out, model, [(n, r, output.table(model, r)) for n, r in rides])
         (out / "report.md").write_text(report(summary, names), encoding="utf-8")

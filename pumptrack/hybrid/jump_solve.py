@@ -10,7 +10,9 @@
    switch of u) and locates lift-off and landing by root finding on them.
 4. When the replay's sequence differs (a flight the optimum shrank to nothing is not flown, an
    extra lift-off where N dips below 0), the replay's sequence and states are the next round's
-   plan and guess; when it agrees, the sequence is consistent and the optimum stands.
+   plan and guess (the intervals spread over its phases' durations); the same when the
+   sequence agrees but the phases' durations moved so far that their intervals no longer match
+   them; otherwise the sequence is consistent and the optimum stands.
 5. The shortest consistent optimum over the starts is the answer: a flight is flown only where
    it beats staying on the ground.
 """
@@ -25,7 +27,7 @@ import numpy as np
 from pumptrack.hybrid.inputs import InputSchedule
 from pumptrack.hybrid.jump_starts import Start, from_run, phases_of, starts
 from pumptrack.hybrid.model import HybridModel, embed
-from pumptrack.hybrid.ocp import JumpResult, build, solve
+from pumptrack.hybrid.ocp import JumpResult, PhasePlan, build, solve
 from pumptrack.hybrid.ocp_functions import PhaseFunctions, phase_functions
 from pumptrack.hybrid.simulator import (
     GROUND,
@@ -126,6 +128,14 @@ def as_run(model: HybridModel, result: JumpResult) -> HybridRun:
                      phases, events, result.T, "target")  # fmt: skip
 
 
+def _balanced(plan: PhasePlan, spread: PhasePlan) -> bool:
+    """True when every phase has its share of the intervals (within 10 % or 2): a start whose
+    phases' durations changed much (a flight that shrank) is solved again with the intervals
+    spread over the new durations, so that sequences are compared on like grids."""
+    return all(abs(a - b) <= max(2, 0.1 * b)
+               for a, b in zip(plan.intervals, spread.intervals, strict=True))  # fmt: skip
+
+
 def _iterate(settings: OcpSettings, model: HybridModel, fns: PhaseFunctions, start: Start,
              say: Callable[[str], None], progress: Callable[[str], None] | None,
              max_rounds: int) -> tuple[JumpResult, HybridRun, list[Round], bool]:  # fmt: skip
@@ -146,9 +156,9 @@ def _iterate(settings: OcpSettings, model: HybridModel, fns: PhaseFunctions, sta
             f"{' -> '.join(replay_modes)}")  # fmt: skip
         if not result.success:
             break
-        if replay_modes == plan.modes:
-            return result, again, rounds, True
         nxt = from_run(start.name, again, settings)
+        if replay_modes == plan.modes and _balanced(plan, nxt.plan):
+            return result, again, rounds, True
         plan, guess, options = nxt.plan, nxt.guess, None
     return result, again, rounds, False
 

@@ -14,8 +14,7 @@ with e = 0 the ground phase, with e > 0 a rebound; a rebound slower than :data:`
 taken as plastic (no Zeno cascade of ever shorter hops). If the ground would have to pull at
 once (N < 0 just after landing), the bike lifts off again at the same instant. Where N only
 touches 0 (grazing contact: the bike that has just lifted off would pass below the surface
-within the step), the ground keeps the bike for the step: a lift-off and a landing with no
-energy change at the same instant.
+within the step), the ground keeps the bike for the step: the lift-off is taken back.
 """
 
 from __future__ import annotations
@@ -146,6 +145,11 @@ class _Rows:
         self.u.append(u)
         self.mode.append(mode)
         self.segment.append((self.segment[-1] if self.segment else 0) + int(new_phase))
+
+    def drop_last(self) -> None:
+        """Forget the last row."""
+        for column in (self.t, self.x, self.u, self.mode, self.segment):
+            column.pop()
 
 
 def start_state(x0) -> tuple[np.ndarray, str]:
@@ -293,10 +297,11 @@ class _Rollout:
     def touch(self, t: float, xf: np.ndarray, u: float) -> tuple[str, np.ndarray]:
         """A bike that has just lifted off (gap = gap' = 0) would pass below the surface within
         the step: N only touched 0 (or dipped below it by rounding) and the ground keeps the
-        bike. Recorded as a landing with no energy change at the same instant; the bike stays
-        on the ground at least for the next step."""
-        self.events.append(Event(LANDING, t, float(xf[0]), 0.0, 0.0, 0.0))
-        self.rows.add(t, xf, u, GROUND, new_phase=True)
+        bike. The lift-off at t is taken back (its event and its flight row) and the bike
+        stays on the ground at least for the next step."""
+        if self.events and self.events[-1].kind == LIFT_OFF and self.events[-1].t == t:
+            self.events.pop()
+            self.rows.drop_last()
         self.held_at = t
         return GROUND, xf
 
