@@ -11,7 +11,7 @@ help:
 	@echo "make solve           solve the paper's OCP into results/"
 	@echo "make figures         redraw the figures of results/ (solves first if needed)"
 	@echo "make report          rewrite results/report.md (solves first if needed)"
-	@echo "make docs            docs/results/ (the paper), docs/tracks/oval/, docs/jumps/: reports, summaries, PNGs; docs/viewer.png"
+	@echo "make docs            docs/results/ (the paper), docs/tracks/oval/, docs/jumps/ (and its optimum/): reports, summaries, PNGs; docs/viewer.png"
 	@echo "make api             the API reference from the docstrings (Sphinx) into build/api/"
 	@echo "make bench           benchmarks into bench/results.json and bench/results.md"
 	@echo "make lint            ruff, then mypy"
@@ -51,6 +51,8 @@ docs:
 	$(PYTHON) -m pumptrack.report docs/tracks/oval
 	$(PYTHON) -m pumptrack.simulate --scenario roller-benchmark --jumps --quiet --out docs/jumps
 	rm -f docs/jumps/*.svg docs/jumps/trajectory.csv
+	$(PYTHON) -m pumptrack.solve --scenario roller-benchmark --jumps --quiet --out docs/jumps/optimum
+	rm -f docs/jumps/optimum/*.svg docs/jumps/optimum/trajectory.csv
 
 # Every warning is an error (-W); --keep-going lists them all before failing.
 api:

@@ -4,7 +4,7 @@ Top: the side view (x-z plane) of the track's line, the bike's and the rider's p
 link drawn every 0.1 s, flights in colour, lift-offs and landings marked. Middle: the gap in
 flight and the normal force on the ground against time. Bottom: the bike's speed and the energy
 K + U against time. Flights are shaded in the lower panels. :func:`draw_rides` overlays several
-rides of one track (the passive and optimal ones of a solve with jumps): paths and speeds.
+rides of one track (the passive and optimal ones of a solve with jumps): paths, gaps, speeds.
 """
 
 from __future__ import annotations
@@ -112,9 +112,11 @@ RIDE_COLOURS = ("0.55", "#1b9e77", "#7570b3", "#e7298a")
 
 def draw_rides(model: HybridModel, rides: list[tuple[str, HybridRun, RunTable]]) -> Figure:
     """Rides over the same track compared: the bike's path (top; flights drawn thick, lift-offs
-    and landings marked) and its speed against time (bottom; each ride's flights shaded)."""
-    fig = Figure(figsize=(7.5, 5.6))
-    top, bottom = fig.subplots(2, 1, gridspec_kw={"height_ratios": [1.4, 1]})
+    and landings marked), the gap in flight against x (middle; symmetric-log scale, so that a
+    hop of millimetres shows beside a jump of decimetres) and the bike's speed against time
+    (bottom; each ride's flights shaded)."""
+    fig = Figure(figsize=(7.5, 7.4))
+    top, middle, bottom = fig.subplots(3, 1, gridspec_kw={"height_ratios": [1.4, 0.8, 1]})
     s = np.linspace(0.0, max(float(r.x[:, 0].max()) for _, r, _ in rides) + 0.2, 800)
     line = model.track.jet(s, 1, "python")
     top.fill_between(line[:, 0], line[:, 2], line[:, 2].min() - 0.1, color="0.92", lw=0)
@@ -125,6 +127,7 @@ def draw_rides(model: HybridModel, rides: list[tuple[str, HybridRun, RunTable]])
                  label=f"{label}: T = {run.time_to_target:.4f} s")  # fmt: skip
         top.plot(tab.bike[:, 0], np.where(flying, tab.bike[:, 2], np.nan), color=colour, lw=3.0,
                  alpha=0.8)  # fmt: skip
+        middle.plot(run.x[:, 0], np.where(flying, run.x[:, 2], np.nan), color=colour, lw=1.5)
         for ev in run.events:
             k = int(np.searchsorted(run.t, ev.t))
             top.plot(tab.bike[k, 0], tab.bike[k, 2], "^" if ev.kind == LIFT_OFF else "v",
@@ -137,6 +140,10 @@ def draw_rides(model: HybridModel, rides: list[tuple[str, HybridRun, RunTable]])
     top.set_ylabel("bike height z [m]")
     top.legend(loc="upper left", fontsize=7)
     top.set_title("flights thick (^ lift-off, v landing)", fontsize=9)
+    middle.set_yscale("symlog", linthresh=1e-3)
+    middle.set_xlim(top.get_xlim())
+    middle.set_xlabel(f"{model.track.coordinate} [m]")
+    middle.set_ylabel("gap in flight [m]")
     bottom.set_xlabel("t [s]")
     bottom.set_ylabel("bike speed [m/s] (flights shaded)")
     fig.tight_layout()
