@@ -61,17 +61,26 @@ def _event_gap(a: HybridRun, b: HybridRun) -> float | None:
     return max((abs(x.t - y.t) for x, y in zip(a.events, b.events, strict=True)), default=0.0)
 
 
-def _ride(model: HybridModel, run: HybridRun) -> dict:
+def _agreement(run: HybridRun, again: HybridRun, h: float) -> dict:
+    """A replay's phases and events, and how far its time and events are from the run's."""
+    gap = None
+    if again.time_to_target is not None and run.time_to_target is not None:
+        gap = abs(again.time_to_target - run.time_to_target)
+    return {**_ride(again), "h": h, "time_difference_s": gap,
+            "event_time_difference_s": _event_gap(run, again)}  # fmt: skip
+
+
+def _ride(run: HybridRun) -> dict:
     return {"time_to_target": run.time_to_target,
             "phases": [p.as_dict() for p in run.phases],
             "events": [e.as_dict() for e in run.events]}  # fmt: skip
 
 
-def _candidate(model: HybridModel, c: JumpSolution) -> dict:
+def _candidate(c: JumpSolution) -> dict:
     r = c.result
     return {"start": c.start, "T": r.T, "consistent": c.consistent, "status": r.status,
             "phase_durations": [ph.T for ph in r.phases],
-            "rounds": [x.as_dict() for x in c.rounds], **_ride(model, c.run)}  # fmt: skip
+            "rounds": [x.as_dict() for x in c.rounds], **_ride(c.run)}  # fmt: skip
 
 
 def _ground_only(settings: OcpSettings, backend: str) -> dict:
@@ -88,7 +97,8 @@ def summarize(model: HybridModel, sol: JumpSolution, settings: OcpSettings,
               ground: dict, argv: list[str] | None) -> dict:  # fmt: skip
     """summary.json of a solve with jumps."""
     r = sol.result
-    fine = replay(model, r, settings, h=min(H_DEFAULT, min(p.T / p.u.size for p in r.phases) / 2))
+    fine_h = min(H_DEFAULT, min(p.T / p.u.size for p in r.phases) / 2)
+    fine = replay(model, r, settings, h=fine_h)
     tab = output.table(model, sol.run)
     hs = HybridSettings(h=max(p.T / p.u.size for p in r.phases), e=0.0, target=settings.target)
     extra = {
@@ -106,14 +116,10 @@ def summarize(model: HybridModel, sol: JumpSolution, settings: OcpSettings,
                 "lift_off_normal_N": r.lift_off_normal, "intervals": list(r.plan.intervals),
                 "phase_durations": [ph.T for ph in r.phases], "start": sol.start,
                 "consistent": sol.consistent},  # fmt: skip
-        "sequences": [_candidate(model, c) for c in sol.candidates],
-        "replay": {**_ride(model, sol.replay), "h": hs.h,
-                   "time_difference_s": abs(sol.replay.time_to_target - r.T),
-                   "event_time_difference_s": _event_gap(sol.run, sol.replay)},  # fmt: skip
-        "replay_fine": {**_ride(model, fine), "h": fine.t[1] - fine.t[0],
-                        "time_difference_s": abs(fine.time_to_target - r.T),
-                        "event_time_difference_s": _event_gap(sol.run, fine)},  # fmt: skip
-        "passive": _ride(model, sol.passive),
+        "sequences": [_candidate(c) for c in sol.candidates],
+        "replay": _agreement(sol.run, sol.replay, hs.h),
+        "replay_fine": _agreement(sol.run, fine, fine_h),
+        "passive": _ride(sol.passive),
         "ground_only": ground,
         "settings_ocp": settings.as_dict(),
         "provenance": provenance.record(settings.track.spec.digest, argv),
@@ -136,7 +142,7 @@ def table(summary: dict) -> str:
         f"passive: {summary['passive']['time_to_target']:.6f} s; ground only, held down: "
         f"{_t(g['no_lift_off']['T'])}; ground pulling: {_t(g['ground_pulls']['T'])}",
         "replay through the simulator: T differs by "
-        f"{summary['replay']['time_difference_s']:.2e} s",
+        f"{_t(summary['replay']['time_difference_s'], '.2e', 'n/a (no arrival)')}",
         f"IPOPT {o['status']} in {o['iterations']} iterations, {o['solve_seconds']:.2f} s "
         f"({o['iterations_all_rounds']} iterations, {o['solve_seconds_all']:.2f} s over all "
         "sequences)",
@@ -144,8 +150,8 @@ def table(summary: dict) -> str:
     return "\n".join(lines)
 
 
-def _t(v: float | None) -> str:
-    return "infeasible" if v is None else f"{v:.6f} s"
+def _t(v: float | None, form: str = ".6f", missing: str = "infeasible") -> str:
+    return missing if v is None else f"{v:{form}} s"
 
 
 def report(summary: dict, figures: list[str]) -> str:

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pumptrack.dynamics import Backend
 from pumptrack.hybrid.inputs import InputSchedule
 from pumptrack.hybrid.jump_starts import Start, from_run, phases_of, starts
 from pumptrack.hybrid.model import HybridModel, embed
@@ -165,7 +166,7 @@ def _iterate(settings: OcpSettings, model: HybridModel, fns: PhaseFunctions, sta
 
 def solve_with_jumps(
     settings: OcpSettings,
-    backend: str = "native",
+    backend: Backend = "native",
     say: Callable[[str], None] | None = None,
     progress: Callable[[str], None] | None = None,
     max_rounds: int = MAX_ROUNDS,

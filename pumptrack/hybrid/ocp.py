@@ -103,9 +103,9 @@ class JumpNlp:
 
     def pack(self, phases: list[PhaseValues]) -> FloatArray:
         """w from the phases' values (:class:`PhaseValues`, the plan's sizes)."""
-        parts = []
+        parts: list[FloatArray] = []
         for ph in phases:
-            parts += [np.asarray(ph.x, float).ravel(), np.asarray(ph.u, float), [ph.T]]
+            parts += [np.asarray(ph.x, float).ravel(), np.asarray(ph.u, float), np.array([ph.T])]
         return np.concatenate(parts)
 
     def unpack(self, w: FloatArray) -> list[PhaseValues]:
@@ -205,7 +205,7 @@ def build(
     lbg = np.concatenate([np.full(r[0].shape[0], r[1]) for r in rows])
     ubg = np.concatenate([np.full(r[0].shape[0], r[2]) for r in rows])
     kinds = np.concatenate([np.full(r[0].shape[0], r[3]) for r in rows])
-    cost = 0
+    cost = ca.MX(0)
     for ph in phases:
         cost += ph.T + settings.u_weight * ph.T / ph.U.shape[1] * ca.sumsqr(ph.U)
     opts = _solver_options(settings.with_(solver="ipopt"), False, False,
