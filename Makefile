@@ -52,7 +52,7 @@ docs:
 	$(PYTHON) -m pumptrack.simulate --scenario roller-benchmark --jumps --quiet --out docs/jumps
 	rm -f docs/jumps/*.svg docs/jumps/trajectory.csv
 	$(PYTHON) -m pumptrack.solve --scenario roller-benchmark --jumps --quiet --out docs/jumps/optimum
-	rm -f docs/jumps/optimum/*.svg docs/jumps/optimum/trajectory.csv
+	rm -f docs/jumps/optimum/*.svg docs/jumps/optimum/trajectory.csv docs/jumps/optimum/ride.html
 
 # Every warning is an error (-W); --keep-going lists them all before failing.
 api:

@@ -142,6 +142,7 @@ def test_command_line_writes_a_replayable_optimum(tmp_path, capsys) -> None:
     summary = json.loads((out / "summary.json").read_text())
     assert {"phases", "events", "T", "time_to_target", "sequences", "ground_only"} <= set(summary)
     assert summary["phases"][-1]["t1"] == pytest.approx(summary["T"], abs=1e-12)
+    assert (out / "ride.html").stat().st_size > 100_000  # the viewer, plotly inlined
     header = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
     assert header[:2] == ["t", "phase"]
     h = summary["replay"]["h"]

@@ -5,7 +5,8 @@ optima of :mod:`pumptrack.ocp` on the same target (the ground held down, N >= 0:
 ``--no-lift-off`` solves; and the ground allowed to pull: plain min-time), and writes to --out:
 trajectory.csv (the hybrid columns with ``phase``; replays through ``pumptrack.simulate --u``),
 summary.json (simulate's ``phases``/``events``, T, the sequences tried, the replay's agreement,
-the comparisons), rides.png/.svg (passive and optimal rides, flights marked) and report.md.
+the comparisons), ride.html (the viewer), rides.png/.svg (passive and optimal rides, flights
+marked) and report.md.
 """
 
 from __future__ import annotations
@@ -160,6 +161,17 @@ def report(summary: dict, figures: list[str]) -> str:
     return f"# Minimum time with jumps\n\n```\n{table(summary)}\n```\n{images}"
 
 
+def _viewer(out: Path, model: HybridModel, sol: JumpSolution) -> list[str]:
+    """ride.html of the optimum (skipped with a line when the viewer cannot be written)."""
+    from pumptrack.hybrid import viewer
+
+    try:
+        return viewer.write(out, model, sol.run, output.table(model, sol.run))
+    except RuntimeError as exc:  # e.g. the plotly package missing: the results stand
+        print(f"pumptrack: ride.html not written: {exc}", file=sys.stderr)
+        return []
+
+
 def run(opts: dict, settings: OcpSettings) -> int:
     """Solve with jumps, compare, write the files; the exit status (0 solved, 1 not)."""
     check(settings)
@@ -182,6 +194,7 @@ def run(opts: dict, settings: OcpSettings) -> int:
     output.write_trajectory(out / "trajectory.csv", model, sol.run, output.table(model, sol.run))
     output.write_summary(out / "summary.json", summary)
     written = ["trajectory.csv", "summary.json"]
+    written += _viewer(out, model, sol)
     if opts["figures"]:
         from pumptrack.hybrid import figure
 

@@ -104,35 +104,51 @@ def _arrows(bike: np.ndarray, force: np.ndarray, scale: float, along: np.ndarray
 
 def build(result: OcpResult, optimum: derived.Derived) -> Scene:
     """The scene of a solved run, from its derived quantities (kinematics and contact)."""
-    settings = result.settings
-    track = settings.track
     kin, contact = optimum.kin, optimum.contact
-    surface = ribbon(track, surface_span(track, result.x[:, 0]), result.backend)
-    points = np.concatenate([surface.reshape(3, -1).T, kin.bike, kin.rider])
+    return compose(result.settings.track, result.t, result.x[:, 0],
+                   result.x[:, layout.STATE_L], kin.speed, contact.normal, kin.bike, kin.rider,
+                   contact.force, result.backend)  # fmt: skip
+
+
+def compose(
+    track: Track,
+    t: np.ndarray,
+    s: np.ndarray,
+    l: np.ndarray,  # noqa: E741 - the link length, as everywhere
+    speed: np.ndarray,
+    normal: np.ndarray,
+    bike: np.ndarray,
+    rider: np.ndarray,
+    force: np.ndarray,
+    backend: str = "native",
+) -> Scene:
+    """The scene of any run on a uniform time grid t: coordinate, link, speed, N, bike and
+    rider positions and the ground's force on the bike (n, 3) at each point."""
+    surface = ribbon(track, surface_span(track, s), backend)
+    points = np.concatenate([surface.reshape(3, -1).T, bike, rider])
     horizontal, height = geometry_size(points)
     exaggeration = float(np.round(max(1.0, MIN_HEIGHT_FRACTION * horizontal / height), 1))
     # The longest arrow is ARROW_FRACTION of the scene as shown, heights exaggerated or not.
-    force = np.linalg.norm(contact.force, axis=1)
-    scale = ARROW_FRACTION * horizontal / exaggeration / max(float(force.max()), 1e-9)
-    along = np.gradient(kin.bike, axis=0)
-    arrow = _arrows(kin.bike, contact.force, scale, along)
+    magnitude = np.linalg.norm(force, axis=1)
+    scale = ARROW_FRACTION * horizontal / exaggeration / max(float(magnitude.max()), 1e-9)
+    along = np.gradient(bike, axis=0)
+    arrow = _arrows(bike, force, scale, along)
     everything = np.concatenate([points, arrow.reshape(-1, 3)])
     bounds = np.stack([everything.min(axis=0), everything.max(axis=0)], axis=1)
     unit = track.spec.units.get(track.coordinate, "-").split(":")[0].strip()
-    s = result.x[:, 0]
     laps = np.floor((s - s[0]) / track.extent) if track.closed else np.zeros_like(s)
     return Scene(
         track=track.name,
         coordinate=track.coordinate,
         unit=unit,
-        t=result.t,
+        t=t,
         s=s,
-        l=result.x[:, layout.STATE_L],
-        speed=kin.speed,
-        normal=contact.normal,
-        bike=kin.bike,
-        line=kin.bike + LAP_LIFT * laps[:, None] * np.array([0.0, 0.0, 1.0]),
-        rider=kin.rider,
+        l=l,
+        speed=speed,
+        normal=normal,
+        bike=bike,
+        line=bike + LAP_LIFT * laps[:, None] * np.array([0.0, 0.0, 1.0]),
+        rider=rider,
         arrow=arrow,
         surface=surface,
         newton_per_metre=1.0 / scale,

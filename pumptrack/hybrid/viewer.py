@@ -1,0 +1,52 @@
+"""ride.html of a hybrid run (a solve with jumps): the viewer's scene on a uniform time grid.
+
+The viewer plays its rows at a fixed step, so the run (phases of different steps, an event's
+two rows at one time) is interpolated onto the grid ``VIEW_STEP`` apart; in flight the ground
+pushes with nothing (N = 0, no arrow).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from pumptrack import dynamics, layout
+from pumptrack.hybrid.model import HybridModel, ground_part
+from pumptrack.hybrid.output import RunTable
+from pumptrack.hybrid.simulator import GROUND, HybridRun
+from pumptrack.view import heading, page
+from pumptrack.view.scene import compose
+
+#: Step of the viewer's grid [s].
+VIEW_STEP = 2e-3
+
+
+def _force(model: HybridModel, run: HybridRun) -> np.ndarray:
+    """The ground's force on the bike at every row (n, 3) [N]: zero in flight."""
+    force = np.zeros((run.t.size, 3))
+    ground = run.mode == GROUND
+    if np.any(ground):
+        x = np.array([ground_part(row) for row in run.x[ground]])
+        c = dynamics.contact(x, run.u[ground], model.params, model.backend, model.track)
+        force[ground] = c.force
+    return force
+
+
+def write(out: Path, model: HybridModel, run: HybridRun, tab: RunTable) -> list[str]:
+    """``out``/ride.html of the run; the names written."""
+    grid = np.arange(0.0, float(run.t[-1]), VIEW_STEP)
+    grid = np.append(grid, float(run.t[-1]))
+
+    def at(values: np.ndarray) -> np.ndarray:
+        flat = values.reshape(values.shape[0], -1)
+        cols = [np.interp(grid, run.t, flat[:, i]) for i in range(flat.shape[1])]
+        return np.stack(cols, axis=-1).reshape(grid.shape + values.shape[1:])
+
+    l_col = layout.FLIGHT_STATE.index("l")
+    normal = np.nan_to_num(tab.normal, nan=0.0)
+    sc = compose(model.track, grid, at(run.x[:, 0]), at(run.x[:, l_col]), at(tab.speed),
+                 at(normal), at(tab.bike), at(tab.rider), at(_force(model, run)),
+                 model.backend)  # fmt: skip
+    page.write(out / page.FILE, sc, VIEW_STEP, heading(sc) + f" · {len(run.events)} events")
+    return [page.FILE]
