@@ -30,6 +30,8 @@ SCHEMA: dict[str, tuple[str, str]] = {
     "target": (NUMBER, "s(T) to reach, in the track's coordinate"),
     "laps": ("whole number", "laps"),
     "u_weight": (NUMBER, "s^4/m^2"),
+    "power": (NUMBER, "W: periodic, the mean positive link power"),
+    "lap_time": (NUMBER, "s: periodic, the lap time to hold"),
     "N": ("whole number", "shooting intervals"),
     "T": (NUMBER, "s"),
     "h": (NUMBER, "s"),

@@ -5,12 +5,9 @@
 - ``min-time``: T free, ``h = T / N``, reach ``s_N = s_target``, ``J = T + w_u h sum_k u_k^2``
   (``w_u int u^2 dt``, exact for piecewise-constant u).
 - ``laps``: ``min-time`` to K laps of a closed track.
-- ``periodic`` (not yet; the losses it needs exist now): a steady lap, the state at T the state
-  at 0 shifted by one lap. It is meant to be a small addition here: a subclass of
-  :class:`FreeTime` with the entry state carried as four more stage parameters (``n_p = 5``:
-  fatrop allows couplings of consecutive stages only, so x_0 rides along to stage N), an end
-  constraint ``x_N - p_x0 - (lap, 0, 0, 0) = 0`` and ``x_0`` free but for s_0
-  (:meth:`Objective.fixed_start`).
+- ``periodic``: a steady lap, the state at T the state at 0 shifted by one lap
+  (:mod:`pumptrack.periodic`, a subclass of :class:`FreeTime` with power slacks as auxiliary
+  controls and, for fatrop, the entry state and the positive work carried along the stages).
 
 A free-time objective's only stage parameter is T (``n_p = 1``); :mod:`pumptrack.shooting`
 carries it from stage to stage for fatrop or keeps one T for IPOPT.
@@ -62,18 +59,11 @@ class Guess:
     lam_x: FloatArray | None = None  #: bound multipliers of the decision vector
     lam_g: FloatArray | None = None  #: multipliers of the constraints
     T: float | None = None  #: the guess's horizon (free time)
+    aux: FloatArray | None = None  #: the objective's auxiliary controls (N, n_a), if it has any
 
 
 class NoGuessError(ValueError):
     """No initial guess reaches a free-time problem's target (reported in one line)."""
-
-
-def refuse_unsupported(kind: str) -> None:
-    """Objectives named in the schema but not yet solvable raise ValueError with the reason."""
-    if kind == "periodic":
-        raise ValueError(
-            "periodic (a steady lap) is not solvable yet (issue 11): use min-time or laps"
-        )
 
 
 def default_target(settings: OcpSettings) -> float:
@@ -90,6 +80,29 @@ class Objective:
 
     settings: OcpSettings
     n_p = 0  #: stage parameters (carried from stage to stage in fatrop's order)
+    n_a = 0  #: auxiliary controls per interval (shooting.Stages.A)
+    needs_path = False  #: True: its rows read the path quantities even without limits
+
+    def carried(self, st: Stages) -> ca.MX | None:
+        """What each stage parameter passes to the next stage (fatrop; n_p x N), None: itself."""
+        return None
+
+    def path_rows(self, st: Stages, q: dict[str, ca.MX]) -> list[tuple[ca.MX, float, float]]:
+        """The objective's own rows on each interval (path_constraints.rows' form)."""
+        return []
+
+    def auxiliary_bounds(self) -> tuple[FloatArray, FloatArray]:
+        """Bounds of the auxiliary controls (n_a each)."""
+        return np.zeros(0), np.zeros(0)
+
+    def stage_parameters(self, guess: Guess) -> FloatArray:
+        """The stage parameters of a guess, (n_p,) or per stage (N+1, n_p)."""
+        T = guess.T if guess.T is not None else self.settings.T
+        return np.array([T] if self.n_p else [], float)
+
+    def complete(self, guess: Guess, backend: str) -> Guess:
+        """A guess with whatever the objective adds to the states and inputs filled in."""
+        return guess
 
     def steps(self, st: Stages) -> ca.MX | None:
         """The steps (1 x N) of a free-time problem; None: the fixed h."""
@@ -230,4 +243,8 @@ def continuation_guess(settings: OcpSettings, backend: str) -> Guess:
 
 def for_settings(settings: OcpSettings) -> Objective:
     """The objective of the settings."""
+    if settings.objective == "periodic":
+        from pumptrack.periodic import Periodic  # periodic builds on this module
+
+        return Periodic(settings)
     return FreeTime(settings) if settings.objective in FREE_TIME else Objective(settings)

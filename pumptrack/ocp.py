@@ -31,7 +31,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from pumptrack import layout, objectives, path_constraints, shooting
+from pumptrack import layout, objectives, path_constraints, periodic, shooting
 from pumptrack.arrays import FloatArray, IntArray
 from pumptrack.casadi_model import model_functions, path_step
 from pumptrack.objectives import Guess
@@ -46,7 +46,7 @@ SOLVERS = ("ipopt", "fatrop")
 #: The solver each objective uses unless told: the faster where both reach the same optimum
 #: (measured: README, "Solvers"). distance keeps IPOPT: fatrop's is the same optimum to 4e-11
 #: but not to the last digit of the paper's documented -1610.7110852216758.
-DEFAULT_SOLVER = {"distance": "ipopt", "min-time": "fatrop", "laps": "fatrop", "periodic": "fatrop"}
+DEFAULT_SOLVER = {"distance": "ipopt", "min-time": "fatrop", "laps": "fatrop", "periodic": "ipopt"}
 #: fatrop relaxes every bound by ``1e-8 max(1, |b|)`` (as IPOPT's bound_relax_factor, which fatrop
 #: does not expose), of the variables and of the inequality constraints: its bounds are tightened
 #: by that much so that its optimum keeps the bounds as given (IPOPT: honor_original_bounds).
@@ -134,6 +134,10 @@ class OcpSettings:
     #: lap); distance has T / h (the property N is the number in use)
     intervals: int | None = None
     solver: str = DERIVED_DEFAULT  #: "ipopt" or "fatrop"; None: DEFAULT_SOLVER of the objective
+    #: periodic, one of the two: the fastest steady lap with mean positive link power <= power
+    #: [W], or the least positive link work that holds a steady lap of lap_time [s]
+    power: float | None = None
+    lap_time: float | None = None
 
     def __post_init__(self) -> None:
         defaults = {**FALLBACK, **self.track.defaults_raw()}
@@ -141,7 +145,6 @@ class OcpSettings:
         object.__setattr__(self, "_given", given)
         if self.objective not in OBJECTIVES:
             raise ValueError(f"objective must be one of {OBJECTIVES}, got {self.objective!r}")
-        objectives.refuse_unsupported(self.objective)
         for name in TRACK_DEFAULTED:
             if getattr(self, name) is None:
                 object.__setattr__(self, name, defaults[name])
@@ -175,6 +178,8 @@ class OcpSettings:
             raise ValueError(f"hessian must be one of {HESSIAN_MODES}, got {self.hessian!r}")
         if not (isinstance(self.max_iter, int) and self.max_iter > 0):
             raise ValueError(f"max_iter must be a positive integer, got {self.max_iter!r}")
+        if self.objective == "periodic" and self.min_normal_force is None:
+            object.__setattr__(self, "min_normal_force", 0.0)  # the bike stays on the ground
         limits = self.limits  # validates them
         for name in ("min_normal_force", "grip", "max_power"):
             object.__setattr__(self, name, getattr(limits, name))
@@ -221,6 +226,12 @@ class OcpSettings:
     def _check_objective(self) -> None:
         """The free-time settings: only there, and a target ahead of the start."""
         kind, track = self.objective, self.track
+        if kind == "periodic":
+            periodic.check(self)
+        else:
+            for name in ("power", "lap_time"):
+                if getattr(self, name) is not None:
+                    raise ValueError(f"{name} applies to the objective periodic, not {kind}")
         if not self.free_time:
             for name in ("target", "laps"):
                 if getattr(self, name) is not None:
@@ -394,10 +405,12 @@ class Nlp:
     #: the progress callback; held here because CasADi keeps only a weak reference to it
     callback: _Progress | None = None
 
-    def pack(self, x: FloatArray, u: FloatArray, T: float | None = None) -> FloatArray:
-        """Decision vector w from states (N+1, 4), inputs (N,) and, for free time, T [s]."""
-        p = np.array([] if T is None or self.stages.n_p == 0 else [T], float)
-        return self.stages.pack(x, u, p)
+    def pack(self, guess: Guess) -> FloatArray:
+        """Decision vector w of a guess, with what its objective adds."""
+        objective = objectives.for_settings(self.settings)
+        guess = objective.complete(guess, self.backend)
+        p = objective.stage_parameters(guess)
+        return self.stages.pack(guess.x, guess.u, p, guess.aux)
 
     def solver_bounds(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """lbx, ubx, lbg, ubg as the solver gets them (fatrop's tightened, :func:`_tightened`);
@@ -452,8 +465,9 @@ def _bounds(settings: OcpSettings, objective: objectives.Objective, st: shooting
     fixed = np.array(objective.fixed_start())
     lbx[0, fixed] = ubx[0, fixed] = np.array(settings.initial_state)[fixed]
     lbp, ubp = objective.parameter_bounds()
-    lbw = st.pack(lbx, np.full(n, settings.u_bounds[0]), lbp)
-    ubw = st.pack(ubx, np.full(n, settings.u_bounds[1]), ubp)
+    lba, uba = (np.tile(b, (n, 1)) for b in objective.auxiliary_bounds())
+    lbw = st.pack(lbx, np.full(n, settings.u_bounds[0]), lbp, lba)
+    ubw = st.pack(ubx, np.full(n, settings.u_bounds[1]), ubp, uba)
     return lbw, ubw
 
 
@@ -497,18 +511,21 @@ def build_nlp(
     model = model_functions(settings.params, settings.h, backend, settings.track)
     objective = objectives.for_settings(settings)
     n = settings.N
-    st = shooting.stages(n, objective.n_p, stagewise=settings.solver == "fatrop")
+    st = shooting.stages(n, objective.n_p, settings.solver == "fatrop", objective.n_a)
     steps = objective.steps(st)
     if steps is None:
         x_next = model.horizon(n)(st.X[:, :n], st.U)
     else:
         x_next = model.horizon_dt(n)(st.X[:, :n], st.U, steps)
-    path = None
-    if settings.limits.active:
+    quantities = None
+    if settings.limits.active or objective.needs_path:
         free = steps is not None
         path = path_step(settings.params, settings.h, backend, settings.track, free=free)
-    limits = path_constraints.rows(settings.limits, path, st.X, st.U, steps)
-    g_main, lbg_main, ubg_main, kinds = st.constraints(x_next, limits)
+        quantities = path_constraints.stage_quantities(path, st.X, st.U, steps)
+    limits = path_constraints.rows(settings.limits, quantities)
+    if quantities is not None:
+        limits += objective.path_rows(st, quantities)
+    g_main, lbg_main, ubg_main, kinds = st.constraints(x_next, limits, objective.carried(st))
     g, lbg, ubg, kind = [g_main], [lbg_main], [ubg_main], [kinds]
     end = objective.end(st)
     if end is not None:
@@ -565,6 +582,7 @@ class OcpResult:
     settings: OcpSettings
     lam_x: FloatArray | None = None  #: the solver's bound multipliers at the solution
     lam_g: FloatArray | None = None  #: the solver's constraint multipliers at the solution
+    aux: FloatArray | None = None  #: the objective's auxiliary controls (N, n_a), if any
 
     @property
     def T(self) -> float:
@@ -633,9 +651,8 @@ def solve(
         guess = initial_guess(settings, nlp.backend)
     elif not isinstance(guess, Guess):
         guess = Guess(*guess)
-    T0 = guess.T if guess.T is not None else settings.T
     lbx, ubx, lbg, ubg = nlp.solver_bounds()
-    w0 = np.clip(nlp.pack(guess.x, guess.u, T0), lbx, ubx)
+    w0 = np.clip(nlp.pack(guess), lbx, ubx)
     duals = {}
     if guess.lam_x is not None and guess.lam_g is not None:
         duals = {"lam_x0": guess.lam_x, "lam_g0": guess.lam_g}
@@ -646,6 +663,7 @@ def solve(
     seconds = time.perf_counter() - start
     stats = nlp.solver.stats()
     x, u, T = nlp.unpack(np.asarray(sol["x"]))
+    aux = nlp.stages.unpack_stages(np.asarray(sol["x"]))[1] if nlp.stages.n_a else None
     g = np.asarray(sol["g"]).ravel()
     h = T / settings.N if settings.free_time else settings.h
     defects, path = nlp.row_kinds == shooting.DEFECT, nlp.row_kinds == shooting.PATH
@@ -666,4 +684,5 @@ def solve(
         settings=settings,
         lam_x=np.asarray(sol["lam_x"]).ravel(),
         lam_g=np.asarray(sol["lam_g"]).ravel(),
+        aux=aux,
     )

@@ -72,11 +72,13 @@ def passive_runs(
 
 
 def runs_for(result: OcpResult) -> list[PassiveRun]:
-    """The passive runs an optimum is compared with: same x0, T, h, model and target."""
+    """The passive runs an optimum is compared with: same x0 (periodic: the lap's entry state,
+    its speed being free), T, h, model and target."""
     s = result.settings
     target = float(result.x[-1, 0]) if s.target is None else s.target  # the free-time target
+    x0 = tuple(result.x[0]) if s.objective == "periodic" else s.initial_state
     return passive_runs(
-        s.initial_state, s.l_bounds, target, result.T, result.h, s.params, result.backend, s.track
+        x0, s.l_bounds, target, result.T, result.h, s.params, result.backend, s.track
     )
 
 

@@ -62,29 +62,31 @@ class PathLimits:
         return 0.0 if self.grip is not None else None
 
 
-def rows(
-    limits: PathLimits,
-    path_step: ca.Function | None,
-    X: ca.MX,
-    U: ca.MX,
-    steps: ca.MX | None = None,
-) -> list[tuple[ca.MX, float, float]]:
-    """The active limits as (expression, lower, upper): each expression 4 x N, the four stages of
-    every interval (column k: interval k), the same bounds throughout.
+def stage_quantities(
+    path_step: ca.Function, X: ca.MX, U: ca.MX, steps: ca.MX | None = None
+) -> dict[str, ca.MX]:
+    """The path quantities (layout.PATH_QUANTITIES) at the four RK4 stages of every interval,
+    each 4 x N (row: stage, column k: interval k), from one mapped native call.
 
     ``path_step``: (x, u) -> the path quantities at the four stages (casadi_model.path_step), or
     (x, u, dt) -> them with ``steps`` the 1 x N steps of a free-time problem.
     """
     n = U.shape[1]
-    if not limits.active or path_step is None:
-        return []
     mapped = path_step.map(n)
     Q = mapped(X[:, :n], U) if steps is None else mapped(X[:, :n], U, steps)
     n_q = len(layout.PATH_QUANTITIES)
-    row = {
+    return {
         name: Q[[n_q * stage + i for stage in range(N_STAGES)], :]
         for i, name in enumerate(layout.PATH_QUANTITIES)
     }
+
+
+def rows(limits: PathLimits, row: dict[str, ca.MX] | None) -> list[tuple[ca.MX, float, float]]:
+    """The active limits as (expression, lower, upper): each expression 4 x N, the four stages of
+    every interval (column k: interval k), the same bounds throughout, from the
+    :func:`stage_quantities`."""
+    if not limits.active or row is None:
+        return []
     parts: list[tuple[ca.MX, float, float]] = []
     if limits.normal_floor is not None:
         parts.append((row["N"], limits.normal_floor, math.inf))

@@ -126,7 +126,7 @@ def summarize(result: OcpResult, runs: list[PassiveRun], evaluation: Evaluation)
         "trajectory_columns": column_units(track),
     }
     if paper.applies(track):
-        one_lap = s.free_time and abs(summary["laps"] - 1.0) <= LAP_TOL
+        one_lap = s.objective in ("min-time", "laps") and abs(summary["laps"] - 1.0) <= LAP_TOL
         summary["paper"] = paper.summary(result.t, speed, one_lap)
     return summary
 

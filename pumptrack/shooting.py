@@ -1,15 +1,18 @@
 """The multiple-shooting NLP's decision vector and gap constraints, in either solver's order.
 
-Variables: the states x_k (k = 0..N), the inputs u_k (k < N) and an objective's stage
-parameters p (free time: T). Gap rows are stage-ordered in both orders.
+Variables: the states x_k (k = 0..N), the inputs u_k (k < N), an objective's auxiliary
+controls a_k (k < N, n_a per interval: periodic's power slacks) and its stage parameters p
+(free time: T). Gap rows are stage-ordered in both orders.
 
-- IPOPT (``stagewise=False``): ``w = (x_0 .. x_N, u_0 .. u_{N-1}, p)`` with one p, the gaps
-  ``x_{k+1} - F(x_k, u_k; p)``: the paper's NLP exactly as before when there is no p.
-- fatrop (``stagewise=True``): ``w = (x_0, p_0, u_0, x_1, p_1, u_1, ..., x_N, p_N)`` and the
-  gaps ``(x_{k+1} - F(x_k, u_k; p_k), p_{k+1} - p_k)`` per stage: fatrop's Riccati recursion
-  allows couplings of consecutive stages only, so a parameter shared by all stages is carried
-  along as a state with zero dynamics; its structure detection then reads the stages from the
-  constraint Jacobian (``structure_detection: auto``).
+- IPOPT (``stagewise=False``): ``w = (x_0 .. x_N, u_0 .. u_{N-1}, a_0 .. a_{N-1}, p)`` with one
+  p, the gaps ``x_{k+1} - F(x_k, u_k; p)``: the paper's NLP exactly as before when there is no
+  p and no a.
+- fatrop (``stagewise=True``): ``w = (x_0, p_0, u_0, a_0, x_1, p_1, u_1, a_1, ..., x_N, p_N)``
+  and the gaps ``(x_{k+1} - F(x_k, u_k; p_k), p_{k+1} - c_k)`` per stage, ``c_k = p_k`` unless
+  the objective carries something else (periodic: the entry state copied on, the positive work
+  summed up): fatrop's Riccati recursion allows couplings of consecutive stages only, so a
+  parameter shared by all stages is carried along as a state with zero dynamics; its structure
+  detection then reads the stages from the constraint Jacobian (``structure_detection: auto``).
 
 The path constraints on interval k (on x_k, u_k) follow the gaps: IPOPT, all of them after all
 the gaps, limit by limit (the order the paper's NLP with limits had before fatrop); fatrop,
@@ -37,24 +40,31 @@ class Stages:
 
     n: int  #: shooting intervals N
     n_p: int  #: stage parameters
+    n_a: int  #: auxiliary controls per interval
     stagewise: bool  #: fatrop's order (see the module docstring)
     w: ca.MX  #: the decision vector
     X: ca.MX  #: states, 4 x (N+1)
     U: ca.MX  #: inputs, 1 x N
+    A: ca.MX  #: auxiliary controls, n_a x N
     P: ca.MX  #: the parameters at each stage, n_p x (N+1) (IPOPT: one p repeated)
     index_x: IntArray  #: (N+1, 4) positions of the states in w
     index_u: IntArray  #: (N,) positions of the inputs
+    index_a: IntArray  #: (N, n_a) positions of the auxiliary controls
     index_p: IntArray  #: (N+1, n_p) positions of the parameters (all the same for IPOPT)
 
     def constraints(
-        self, x_next: ca.MX, path: list[tuple[ca.MX, float, float]]
+        self,
+        x_next: ca.MX,
+        path: list[tuple[ca.MX, float, float]],
+        carried: ca.MX | None = None,
     ) -> tuple[ca.MX, FloatArray, FloatArray, IntArray]:
         """The gap and path rows (g, its bounds, each row's kind), in the solver's order, from
-        the states the integrator predicts (4 x N) and the path limits' rows (each 4 x N, its
-        bounds; :func:`pumptrack.path_constraints.rows`)."""
+        the states the integrator predicts (4 x N), the path limits' rows (each rows x N, its
+        bounds; :func:`pumptrack.path_constraints.rows`) and, for fatrop, what each stage
+        parameter carries to the next stage (n_p x N; None: itself)."""
         gap = self.X[:, 1:] - x_next
         if self.stagewise and self.n_p:
-            gap = ca.vertcat(gap, self.P[:, 1:] - self.P[:, :-1])
+            gap = ca.vertcat(gap, self.P[:, 1:] - (self.P[:, :-1] if carried is None else carried))
         per_row = [
             (np.zeros(gap.shape[0]), np.zeros(gap.shape[0]), np.full(gap.shape[0], DEFECT)),
             *((np.full(e.shape[0], lo), np.full(e.shape[0], hi), np.full(e.shape[0], PATH))
@@ -72,12 +82,19 @@ class Stages:
         )
         return g, lbg, ubg, kind
 
-    def pack(self, x: FloatArray, u: FloatArray, p: FloatArray) -> FloatArray:
-        """w from states (N+1, 4), inputs (N,) and the parameters (n_p,)."""
+    def pack(
+        self, x: FloatArray, u: FloatArray, p: FloatArray, a: FloatArray | None = None
+    ) -> FloatArray:
+        """w from states (N+1, 4), inputs (N,), the parameters (n_p,) or per stage (N+1, n_p;
+        IPOPT reads stage 0's) and the auxiliary controls (N, n_a; None: none)."""
         w = np.empty(self.w.shape[0])
         w[self.index_x] = np.asarray(x, float)
         w[self.index_u] = np.asarray(u, float)
-        w[self.index_p] = np.asarray(p, float)[None, :]
+        p = np.asarray(p, float)
+        w[self.index_p] = p[None, :] if p.ndim == 1 else p[:1] if not self.stagewise else p
+        if self.n_a:
+            assert a is not None, "the auxiliary controls are part of w"
+            w[self.index_a] = np.asarray(a, float)
         return w
 
     def unpack(self, w: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -85,36 +102,49 @@ class Stages:
         w = np.asarray(w, float).reshape(-1)
         return w[self.index_x], w[self.index_u], w[self.index_p[0]]
 
+    def unpack_stages(self, w: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The parameters at every stage (N+1, n_p) and the auxiliary controls (N, n_a) of w."""
+        w = np.asarray(w, float).reshape(-1)
+        return w[self.index_p], w[self.index_a]
 
-def stages(n: int, n_p: int, stagewise: bool) -> Stages:
-    """The NLP's symbols for N = n intervals and n_p stage parameters in the chosen order."""
+
+def stages(n: int, n_p: int, stagewise: bool, n_a: int = 0) -> Stages:
+    """The NLP's symbols for N = n intervals, n_p stage parameters and n_a auxiliary controls
+    per interval in the chosen order."""
     if not stagewise:
         X, U, p = ca.MX.sym("X", NX, n + 1), ca.MX.sym("U", 1, n), ca.MX.sym("p", n_p)
+        A = ca.MX.sym("A", n_a, n)
         nx = NX * (n + 1)
         return Stages(
             n=n,
             n_p=n_p,
+            n_a=n_a,
             stagewise=False,
-            w=ca.vertcat(ca.vec(X), ca.vec(U), p),
+            w=ca.vertcat(ca.vec(X), ca.vec(U), *([ca.vec(A)] if n_a else []), p),
             X=X,
             U=U,
+            A=A,
             P=ca.repmat(p, 1, n + 1),
             index_x=np.arange(nx).reshape(n + 1, NX),
             index_u=nx + np.arange(n),
-            index_p=np.tile(nx + n + np.arange(n_p), (n + 1, 1)),
+            index_a=nx + n + np.arange(n * n_a).reshape(n, n_a),
+            index_p=np.tile(nx + n + n * n_a + np.arange(n_p), (n + 1, 1)),
         )
-    width = NX + n_p + 1  # one stage: x_k, p_k, u_k
+    width = NX + n_p + 1 + n_a  # one stage: x_k, p_k, u_k, a_k
     Z, last = ca.MX.sym("Z", width, n), ca.MX.sym("z_N", NX + n_p)
     start = width * np.arange(n + 1)[:, None]
     return Stages(
         n=n,
         n_p=n_p,
+        n_a=n_a,
         stagewise=True,
         w=ca.vertcat(ca.vec(Z), last),
         X=ca.horzcat(Z[:NX, :], last[:NX]),
         U=Z[NX + n_p, :],
+        A=Z[NX + n_p + 1 :, :],
         P=ca.horzcat(Z[NX : NX + n_p, :], last[NX:]),
         index_x=start + np.arange(NX),
         index_u=start[:-1, 0] + NX + n_p,
+        index_a=start[:-1] + NX + n_p + 1 + np.arange(n_a),
         index_p=start + NX + np.arange(n_p),
     )

@@ -16,7 +16,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from pumptrack import __version__, derived, passive, provenance, results, tracks
+from pumptrack import __version__, derived, passive, provenance, results, steady, tracks
 from pumptrack.cli_common import (
     InputError,
     OneLineParser,
@@ -26,7 +26,7 @@ from pumptrack.cli_common import (
 )
 from pumptrack.config import ConfigError, implausible
 from pumptrack.config import read as read_config
-from pumptrack.objectives import NoGuessError
+from pumptrack.objectives import Guess, NoGuessError
 from pumptrack.ocp import (
     HESSIAN_MODES,
     OBJECTIVES,
@@ -81,8 +81,22 @@ def parser() -> argparse.ArgumentParser:
         "--objective",
         choices=OBJECTIVES,
         help="distance: the paper's (furthest and fastest in T); min-time: the least T to "
-        "--target; laps: the least T for --laps K laps (with the lap times); periodic: not yet "
-        "(needs losses)",
+        "--target; laps: the least T for --laps K laps (with the lap times); periodic: a steady "
+        "lap (--power or --lap-time; needs losses and a closed track)",
+    )
+    g.add_argument(
+        "--power",
+        type=float,
+        metavar="P",
+        help="periodic: the fastest steady lap with mean positive link power <= P [W] "
+        "(implies --objective periodic)",
+    )
+    g.add_argument(
+        "--lap-time",
+        type=float,
+        metavar="T",
+        help="periodic: the least rider work (mean positive link power) that holds a steady "
+        "lap of T [s] (implies --objective periodic)",
     )
     g.add_argument(
         "--target",
@@ -229,11 +243,15 @@ def options(argv: list[str] | None) -> dict:
     return merged
 
 
+#: Exit status of a periodic run that found no steady lap at the given losses and answers with
+#: the largest loss scale that holds one (summary.json's periodic.max_loss_scale).
+EXIT_NO_STEADY_LAP = 3
 #: How the solvers are named in messages.
 SOLVER_NAMES = {"ipopt": "IPOPT", "fatrop": "fatrop"}
 #: The options that are OcpSettings fields of the same name (and --N: ``intervals``).
 SETTING_KEYS = ("T", "h", "l_bounds", "u_bounds", "q", "x0", "hessian", "max_iter", "grip",
-                "max_power", "objective", "target", "laps", "u_weight", "solver")  # fmt: skip
+                "max_power", "objective", "target", "laps", "u_weight", "solver", "power",
+                "lap_time")  # fmt: skip
 
 
 def settings_from(
@@ -252,6 +270,8 @@ def settings_from(
             kwargs["intervals"] = opts["N"]
         if "laps" in kwargs and "objective" not in kwargs:
             kwargs["objective"] = "laps"
+        if ("power" in kwargs or "lap_time" in kwargs) and "objective" not in kwargs:
+            kwargs["objective"] = "periodic"
         return OcpSettings(params=params, track=track, **kwargs)
     except (TypeError, ValueError) as exc:
         raise InputError(str(exc)) from exc
@@ -275,6 +295,17 @@ def _rows(summary: dict) -> list[tuple[str, str]]:
         ("mean speed [m/s]", _fmt(summary["mean_speed"])),
         ("mean positive link power [W]", _fmt(summary["mean_power_W"], 0)),
     ]
+    periodic = summary.get("periodic")
+    if periodic is not None:
+        rows += [
+            (f"steady lap: {periodic['mode']}", _fmt(periodic["power_W"] or
+                                                     periodic["lap_time_s"])),
+            ("entry speed [m/s]", _fmt(periodic["entry_speed_m_s"])),
+            ("loss scale solved", _fmt(periodic["loss_scale"], 4)),
+        ]
+        for label, run in periodic["coasting"].items():
+            rows.append((f"coasting {label}: laps in T", _fmt(run["laps_in_T"])))
+            rows.append((f"coasting {label}: speed at T [m/s]", _fmt(run["speed_at_T_m_s"])))
     for label, run in summary["passive"].items():
         rows.append((f"passive {label} to {c}(T) [s]", _fmt(run["time_to_target"])))
     rows += [
@@ -336,6 +367,49 @@ def run(opts: dict, settings: OcpSettings) -> int:
     except OSError as exc:
         raise InputError(f"cannot create output folder {out}: {exc}") from exc
     say = (lambda _: None) if opts["quiet"] else (lambda line: print(line, flush=True))
+    try:
+        result, outcome = _solve(settings, opts, guess, say)
+    except NoGuessError as exc:
+        raise InputError(str(exc)) from exc
+    runs = passive.runs_for(result)
+    evaluation = derived.evaluate_solution(result, runs)
+    summary = results.summarize(result, runs, evaluation)
+    if settings.objective == "periodic":
+        summary["periodic"] = steady.summary(settings, result, outcome, runs)
+    summary["provenance"] = provenance.record(settings.track.spec.digest, opts.get("argv"))
+    results.write_trajectory(out / "trajectory.csv", result, evaluation.optimum)
+    results.write_warm_start(out / results.WARM_START_FILE, result)
+    results.write_summary(out / "summary.json", summary)
+    written = ["trajectory.csv", "summary.json", results.WARM_START_FILE]
+    if result.success:
+        written += _views(out, opts, result, evaluation, say)
+    if opts["figures"] and result.success:
+        written += _figures_and_report(out, opts, result, runs, summary, evaluation, say)
+    print(table(summary))
+    print(f"wrote {', '.join(written)} to {out}/")
+    if outcome is not None and result.success and not outcome.exists:
+        print(f"answer: {steady.answer(summary['periodic'])}")
+        return EXIT_NO_STEADY_LAP
+    if not result.success:
+        print(
+            f"error: {SOLVER_NAMES[settings.solver]} did not succeed ({result.status}); the files "
+            "hold the last iterate and are not a result",
+            file=sys.stderr,
+        )
+        return 1
+    return 0
+
+
+def _solve(
+    settings: OcpSettings, opts: dict, guess: Guess | None, say: Callable[[str], None]
+) -> tuple[OcpResult, steady.Outcome | None]:
+    """The solve: periodic by continuation in the loss scale (unless warm-started), the others
+    from their guess on one NLP."""
+    if settings.objective == "periodic" and guess is None:
+        say("pumptrack: solving the periodic problem by continuation in the loss scale "
+            f"(N = {settings.N}, {SOLVER_NAMES[settings.solver]}) ...")  # fmt: skip
+        outcome = steady.solve(settings, opts["backend"], say)
+        return outcome.result, outcome
     say(f"pumptrack: building the NLP (N = {settings.N}, backend {opts['backend']}) ...")
     nlp = build_nlp(
         settings,
@@ -350,34 +424,8 @@ def run(opts: dict, settings: OcpSettings) -> int:
         f"pumptrack: NLP built in {nlp.build_seconds:.2f} s on the {nlp.backend} backend; "
         f"solving the {settings.objective} problem with {solver}"
     )
-    if guess is None:
-        try:
-            guess = initial_guess(settings, nlp.backend)
-        except NoGuessError as exc:
-            raise InputError(str(exc)) from exc
-    result: OcpResult = solve(settings, guess=guess, nlp=nlp)
-    runs = passive.runs_for(result)
-    evaluation = derived.evaluate_solution(result, runs)
-    summary = results.summarize(result, runs, evaluation)
-    summary["provenance"] = provenance.record(settings.track.spec.digest, opts.get("argv"))
-    results.write_trajectory(out / "trajectory.csv", result, evaluation.optimum)
-    results.write_warm_start(out / results.WARM_START_FILE, result)
-    results.write_summary(out / "summary.json", summary)
-    written = ["trajectory.csv", "summary.json", results.WARM_START_FILE]
-    if result.success:
-        written += _views(out, opts, result, evaluation, say)
-    if opts["figures"] and result.success:
-        written += _figures_and_report(out, opts, result, runs, summary, evaluation, say)
-    print(table(summary))
-    print(f"wrote {', '.join(written)} to {out}/")
-    if not result.success:
-        print(
-            f"error: {SOLVER_NAMES[settings.solver]} did not succeed ({result.status}); the files "
-            "hold the last iterate and are not a result",
-            file=sys.stderr,
-        )
-        return 1
-    return 0
+    guess = guess if guess is not None else initial_guess(settings, nlp.backend)
+    return solve(settings, guess=guess, nlp=nlp), None
 
 
 def _views(out: Path, opts: dict, result: OcpResult, evaluation: derived.Evaluation, say):

@@ -1,0 +1,301 @@
+"""Solving the periodic problem (:mod:`pumptrack.periodic`): continuation in the loss scale, and
+the answer when no steady lap exists.
+
+The loss scale ``k`` multiplies c_rr and CdA. At k = 0 the passive lap with l held at l_0 (u = 0,
+l' = 0) is periodic and takes no work: for the lap-time mode it is the optimum, found by Brent on
+the entry speed so that N steps of T / N end one lap on. From there k grows (FIRST_STEP, then
+GROWTH times the last step after a success, half of it after a failure), each solve starting
+from the last solution. Measured on the oval's 8 s lap (README, Periodic): from the lossless lap
+straight to the full asphalt losses IPOPT reports the problem infeasible; by continuation it
+solves.
+
+The power mode first finds the lap-time lap at T_est, the lap time whose loss power at its mean
+speed, times EFFICIENCY, is the budget, and solves the power problem from it.
+
+When the full losses cannot be reached, the largest scale k* that still holds a steady lap is
+bracketed to MIN_SCALE_STEP: that is the answer (a lap exists at k*, none was found above
+k* + MIN_SCALE_STEP), and the lap at k* is the run's result.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy.optimize import brentq
+
+from pumptrack import dynamics, layout, periodic
+from pumptrack.arrays import FloatArray
+from pumptrack.integrator import STAGE_WEIGHTS
+from pumptrack.objectives import Guess, NoGuessError
+from pumptrack.params import Params
+from pumptrack.simulate import simulate
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    from pumptrack.ocp import OcpResult, OcpSettings
+    from pumptrack.passive import PassiveRun
+
+FIRST_STEP = 0.25  #: the first loss-scale step from the lossless lap
+GROWTH = 1.5  #: the next step after a success, as a multiple of the last
+MIN_SCALE_STEP = 1 / 64  #: the bracket of the largest loss scale that holds a lap
+#: Iterations a continuation step may take before it counts as failed (a step that converges
+#: takes 40-150 on the built-in tracks; an infeasible one ends in IPOPT's restoration).
+STEP_MAX_ITER = 400
+#: Mean positive link power over the loss power at the mean speed, on the oval's 8 s lap with
+#: asphalt losses (102.6 W against 89 W): what the power mode's first lap time assumes.
+EFFICIENCY = 1.15
+#: Points of the centreline's arc-length quadrature (periodic trapezoid: spectral).
+ARC_POINTS = 4096
+
+
+def scaled(settings: OcpSettings, scale: float) -> OcpSettings:
+    """The settings with c_rr and CdA multiplied by ``scale``."""
+    p = settings.params
+    params = Params(**{**p.as_dict(), "c_rr": p.c_rr * scale, "CdA": p.CdA * scale})
+    return replace_params(settings, params)
+
+
+def replace_params(settings: OcpSettings, params: Params) -> OcpSettings:
+    """``settings.with_(params=...)``, also for a lossless ``params`` (scale 0: no solve, no
+    check)."""
+    return settings.with_(params=params) if params.has_losses else settings
+
+
+def lap_length(track) -> float:
+    """The centreline's length over one lap [m]."""
+    s = np.linspace(0.0, track.extent, ARC_POINTS, endpoint=False)
+    jet = track.jet(s, 1)
+    tangent = jet[:, [layout.jet_c(1, i) for i in range(3)]]
+    return float(np.mean(np.linalg.norm(tangent, axis=1)) * track.extent)
+
+
+def lossless_lap(settings: OcpSettings, T: float, backend: str) -> Guess:
+    """The passive lap of N steps of T / N without losses, l held at x0's l: periodic, no work."""
+    s = settings
+    n, lossless = s.N, Params(**{**s.params.as_dict(), "c_rr": 0.0, "CdA": 0.0})
+    s0, _, l0, _ = s.initial_state
+    assert s.target is not None
+
+    def roll(ds0: float) -> FloatArray:
+        return simulate((s0, ds0, l0, 0.0), np.zeros(n), T / n, lossless, backend, s.track).x
+
+    def miss(ds0: float) -> float:
+        try:
+            return float(roll(ds0)[-1, 0]) - s.target
+        except FloatingPointError:
+            return np.inf
+    guess = s.track.extent / T
+    lo, hi = guess / 2, guess * 2
+    for _ in range(20):
+        if miss(lo) < 0 < miss(hi):
+            ds0 = brentq(miss, lo, hi, xtol=1e-13)
+            return Guess(roll(ds0), np.zeros(n), T=T)
+        lo, hi = lo / 2, hi * 2
+    raise NoGuessError(f"periodic: no passive lap takes T = {T:g} s (the guess's start)")
+
+
+@dataclass
+class Continuation:
+    """The loss-scale continuation of one problem: where it got and how."""
+
+    settings: OcpSettings  #: the problem at the full losses
+    backend: str
+    guess: Guess  #: the solution at ``scale`` (at 0: the lossless lap)
+    scale: float = 0.0  #: the largest scale solved
+    failed: float | None = None  #: the smallest scale tried that failed
+    step: float = FIRST_STEP
+    log: list[dict] = field(default_factory=list)  #: per solve: scale, status, iterations, s
+    result: OcpResult | None = None  #: the solution at ``scale`` (None at 0)
+    say: Callable[[str], None] | None = None
+    include_full: bool = False  #: whether advance solves the full problem itself
+
+    def attempt(self, scale: float) -> bool:
+        """Solve at ``scale`` from the current guess; on success move there."""
+        from pumptrack.ocp import solve
+
+        settings = scaled(self.settings, scale)
+        if scale < 1.0:
+            settings = settings.with_(max_iter=min(STEP_MAX_ITER, settings.max_iter))
+        result = solve(settings, self.backend, guess=self.guess)
+        self.record(scale, result)
+        if result.success:
+            self.scale, self.result = scale, result
+            self.guess = guess_of(result)
+        else:
+            self.failed = scale if self.failed is None else min(self.failed, scale)
+        return result.success
+
+    def record(self, scale: float, result: OcpResult) -> None:
+        """Log a solve (and say it)."""
+        entry = {"loss_scale": scale, "status": result.status, "iterations": result.iterations,
+                 "solve_seconds": result.solve_seconds}  # fmt: skip
+        self.log.append(entry)
+        if self.say is not None:
+            self.say(
+                f"pumptrack: loss scale {scale:.4g}: {result.status} in {result.iterations} "
+                f"iterations, {result.solve_seconds:.2f} s"
+            )
+
+    def advance(self, until: float = 1.0) -> None:
+        """Grow the scale towards ``until`` (exclusive when it is 1: the full problem is the
+        caller's) until it gets there or the step falls below MIN_SCALE_STEP."""
+        while self.scale < until and self.step >= MIN_SCALE_STEP:
+            nxt = min(until, self.scale + self.step)
+            if self.failed is not None:
+                nxt = min(nxt, self.scale + (self.failed - self.scale) / 2)
+            if nxt >= 1.0 and until >= 1.0 and not self.include_full:
+                return
+            if self.attempt(nxt):
+                self.step *= GROWTH
+            else:
+                self.step = (nxt - self.scale) / 2
+
+
+def guess_of(result: OcpResult) -> Guess:
+    """A solution as the guess of the next problem (its slacks included)."""
+    return Guess(result.x, result.u, T=result.T, aux=result.aux)
+
+
+def estimated_lap_time(settings: OcpSettings) -> float:
+    """T_est of the power mode: EFFICIENCY (c_rr m g v + rho CdA v^3 / 2) = P at v = L / T."""
+    p, P = settings.params, settings.power
+    m = p.m_b + p.m_r
+
+    def excess(v: float) -> float:
+        return EFFICIENCY * (p.c_rr * m * p.g_grav * v + 0.5 * p.rho * p.CdA * v**3) - P
+
+    v = brentq(excess, 1e-6, 1e3)
+    return lap_length(settings.track) / v
+
+
+def lap_time_problem(settings: OcpSettings) -> OcpSettings:
+    """The lap-time problem the continuation solves: itself, or the power mode's at T_est."""
+    if settings.lap_time is not None:
+        return settings
+    return settings.with_(power=None, lap_time=estimated_lap_time(settings), u_weight=0.0)
+
+
+def start(settings: OcpSettings, backend: str, say=None) -> Continuation:
+    """The continuation of the settings' lap-time problem, up to just below the full losses (the
+    lap-time mode: the full problem is the caller's solve) or at them (the power mode)."""
+    sub = lap_time_problem(settings)
+    assert sub.lap_time is not None
+    c = Continuation(sub, backend, lossless_lap(sub, sub.lap_time, backend), say=say)
+    c.include_full = settings.power is not None
+    c.advance()
+    return c
+
+
+def initial_guess(settings: OcpSettings, backend: str) -> Guess:
+    """The periodic problem's guess: the continuation's last lap."""
+    return start(settings, backend).guess
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """A periodic solve: the lap found (at the full losses, or at the largest scale that holds
+    one) and what summary.json says about it."""
+
+    result: OcpResult
+    exists: bool  #: a steady lap at the full losses
+    info: dict
+
+
+def solve(settings: OcpSettings, backend: str = "native", say=None) -> Outcome:
+    """Continuation, the full problem, and the largest loss scale if that fails."""
+    from pumptrack.ocp import solve as solve_ocp
+
+    c = start(settings, backend, say)
+    if settings.lap_time is not None or c.scale >= 1.0:
+        result = solve_ocp(settings, backend, guess=c.guess)
+        c.record(1.0, result)
+        if result.success or settings.power is not None:  # the power mode's: a solver failure
+            return Outcome(result, result.success, describe(settings, result, True, c))
+        c.failed = 1.0
+    c.include_full = True
+    c.step = max(c.step, MIN_SCALE_STEP)
+    c.advance()
+    if c.result is None:
+        raise NoGuessError(
+            f"periodic: no steady lap found even at {c.failed:.3g} of the losses: the lap may be "
+            "out of reach of the l and u bounds"
+        )
+    return Outcome(c.result, False, describe(settings, c.result, False, c))
+
+
+def describe(settings: OcpSettings, result: OcpResult, exists: bool, c: Continuation) -> dict:
+    """summary.json's ``periodic`` entry."""
+    x, track = result.x, settings.track
+    shift = np.zeros(layout.N_STATE)
+    shift[0] = track.extent
+    assert result.aux is not None
+    power = float(np.sum(result.aux @ np.asarray(STAGE_WEIGHTS)) / settings.N)
+    info: dict = {
+        "mode": periodic.mode(settings),
+        "power_W": settings.power,
+        "lap_time_s": settings.lap_time,
+        "exists": exists,
+        "loss_scale": 1.0 if exists else c.scale,
+        "lap_length_m": lap_length(track),
+        #: the slacks' quadrature W+ / T (the NLP's; mean_power_W is derived's replay of it)
+        "mean_power_slack_W": power,
+        "power_budget_active": (
+            None if settings.power is None else bool(power >= settings.power * (1 - 1e-6))
+        ),
+        "entry_state": x[0].tolist(),
+        "periodicity_error": float(np.max(np.abs(x[-1] - x[0] - shift))),
+        "continuation": c.log,
+        "iterations_total": int(sum(e["iterations"] for e in c.log)),
+        "solve_seconds_total": float(sum(e["solve_seconds"] for e in c.log)),
+    }
+    if not exists:
+        info["max_loss_scale"] = c.scale
+        info["max_loss_scale_bracket"] = [c.scale, c.failed]
+        info["max_loss_scale_at_lap_time_s"] = c.settings.lap_time
+    return info
+
+
+def summary(
+    settings: OcpSettings, result: OcpResult, outcome: Outcome | None, runs: list[PassiveRun]
+) -> dict:
+    """summary.json's ``periodic``: the outcome (a warm-started run: its one solve), the entry
+    speed and the coasting comparison: u = 0 from the lap's entry state with the losses, how far
+    (in laps) and how fast the bike gets in T."""
+    if outcome is None:
+        outcome = Outcome(result, result.success, {})
+        c = Continuation(settings, result.backend, guess_of(result), 1.0)
+        c.record(1.0, result)
+        outcome.info.update(describe(settings, result, True, c))
+    info = dict(outcome.info)
+    s0, T, lap = float(result.x[0, 0]), result.T, settings.track.extent
+    params, track, backend = result.settings.params, settings.track, result.backend
+    info["entry_speed_m_s"] = float(dynamics.kinematics(result.x[:1], params, backend, track)
+                                    .speed[0])  # fmt: skip
+    coasting = {}
+    for run in runs:
+        traj = run.trajectory
+        at_T = [float(np.interp(T, traj.t, traj.x[:, i])) for i in range(layout.N_STATE)]
+        end = dynamics.kinematics(np.array([at_T]), params, backend, track)
+        coasting[run.label] = {
+            "l0": run.l0,
+            "laps_in_T": (at_T[0] - s0) / lap,
+            "speed_at_T_m_s": float(end.speed[0]),
+            "time_to_lap_s": run.time_to_target,
+        }
+    info["coasting"] = coasting
+    return info
+
+
+def answer(info: dict) -> str:
+    """One line: no steady lap at these losses, the largest loss scale that holds one."""
+    lo, hi = info["max_loss_scale_bracket"]
+    at = info["max_loss_scale_at_lap_time_s"]
+    return (
+        f"no steady lap at the full losses{'' if at is None else f' (lap time {at:.4g} s)'}: "
+        f"the largest loss scale that holds one is {lo:.4g} of c_rr and CdA (none found at "
+        f"{hi:.4g}); summary.json: periodic.max_loss_scale, the lap written is the one at "
+        f"{lo:.4g}"
+    )
