@@ -47,6 +47,9 @@ STEP_MAX_ITER = 400
 #: Mean positive link power over the loss power at the mean speed, on the oval's 8 s lap with
 #: asphalt losses (102.6 W against 89 W): what the power mode's first lap time assumes.
 EFFICIENCY = 1.15
+#: Intervals of the continuation (and of the largest loss scale's search) when the settings
+#: have more: the settings' N then refines its lap.
+COARSE_N = 100
 #: Points of the centreline's arc-length quadrature (periodic trapezoid: spectral).
 ARC_POINTS = 4096
 
@@ -130,13 +133,13 @@ class Continuation:
 
     def record(self, scale: float, result: OcpResult) -> None:
         """Log a solve (and say it)."""
-        entry = {"loss_scale": scale, "status": result.status, "iterations": result.iterations,
-                 "solve_seconds": result.solve_seconds}  # fmt: skip
+        entry = {"loss_scale": scale, "N": result.settings.N, "status": result.status,
+                 "iterations": result.iterations, "solve_seconds": result.solve_seconds}  # fmt: skip
         self.log.append(entry)
         if self.say is not None:
             self.say(
-                f"pumptrack: loss scale {scale:.4g}: {result.status} in {result.iterations} "
-                f"iterations, {result.solve_seconds:.2f} s"
+                f"pumptrack: loss scale {scale:.4g}, N = {result.settings.N}: {result.status} in "
+                f"{result.iterations} iterations, {result.solve_seconds:.2f} s"
             )
 
     def advance(self, until: float = 1.0) -> None:
@@ -201,10 +204,36 @@ class Outcome:
 
     result: OcpResult
     exists: bool  #: a steady lap at the full losses
+    continuation: Continuation
     info: dict
 
 
 def solve(settings: OcpSettings, backend: str = "native", say=None) -> Outcome:
+    """The continuation on COARSE_N intervals, then the settings' N from its lap interpolated
+    (README, Periodic: 7.4 s against 25.7 s for the continuation on N = 500 itself)."""
+    from pumptrack.ocp import solve as solve_ocp
+
+    if settings.N <= COARSE_N:
+        return _solve(settings, backend, say)
+    coarse = _solve(settings.with_(intervals=COARSE_N), backend, say)
+    scale = 1.0 if coarse.exists else coarse.continuation.scale
+    fine = scaled(settings, scale)
+    result = solve_ocp(fine, backend, guess=refined(coarse.result, settings.N))
+    c = coarse.continuation
+    c.record(scale, result)
+    return Outcome(result, coarse.exists, c, describe(settings, result, coarse.exists, c))
+
+
+def refined(result: OcpResult, n: int) -> Guess:
+    """A solution interpolated onto n intervals of the same T (states linearly, the input held);
+    the slacks are filled in from the new grid (Periodic.complete)."""
+    t = result.T / n * np.arange(n + 1)
+    x = np.stack([np.interp(t, result.t, result.x[:, i]) for i in range(layout.N_STATE)], 1)
+    u = result.u[np.minimum(np.searchsorted(result.t, t[:-1], side="right") - 1, result.u.size - 1)]
+    return Guess(x, u, T=result.T)
+
+
+def _solve(settings: OcpSettings, backend: str, say) -> Outcome:
     """Continuation, the full problem, and the largest loss scale if that fails."""
     from pumptrack.ocp import solve as solve_ocp
 
@@ -213,7 +242,7 @@ def solve(settings: OcpSettings, backend: str = "native", say=None) -> Outcome:
         result = solve_ocp(settings, backend, guess=c.guess)
         c.record(1.0, result)
         if result.success or settings.power is not None:  # the power mode's: a solver failure
-            return Outcome(result, result.success, describe(settings, result, True, c))
+            return Outcome(result, result.success, c, describe(settings, result, True, c))
         c.failed = 1.0
     c.include_full = True
     c.step = max(c.step, MIN_SCALE_STEP)
@@ -221,9 +250,9 @@ def solve(settings: OcpSettings, backend: str = "native", say=None) -> Outcome:
     if c.result is None:
         raise NoGuessError(
             f"periodic: no steady lap found even at {c.failed:.3g} of the losses: the lap may be "
-            "out of reach of the l and u bounds"
+            "out of reach of the l and u bounds (or of N >= 0)"
         )
-    return Outcome(c.result, False, describe(settings, c.result, False, c))
+    return Outcome(c.result, False, c, describe(settings, c.result, False, c))
 
 
 def describe(settings: OcpSettings, result: OcpResult, exists: bool, c: Continuation) -> dict:
@@ -232,7 +261,7 @@ def describe(settings: OcpSettings, result: OcpResult, exists: bool, c: Continua
     shift = np.zeros(layout.N_STATE)
     shift[0] = track.extent
     assert result.aux is not None
-    power = float(np.sum(result.aux @ np.asarray(STAGE_WEIGHTS)) / settings.N)
+    power = float(np.sum(result.aux @ np.asarray(STAGE_WEIGHTS)) / result.settings.N)
     info: dict = {
         "mode": periodic.mode(settings),
         "power_W": settings.power,
@@ -264,11 +293,10 @@ def summary(
     """summary.json's ``periodic``: the outcome (a warm-started run: its one solve), the entry
     speed and the coasting comparison: u = 0 from the lap's entry state with the losses, how far
     (in laps) and how fast the bike gets in T."""
-    if outcome is None:
-        outcome = Outcome(result, result.success, {})
+    if outcome is None:  # a warm-started run: its one solve
         c = Continuation(settings, result.backend, guess_of(result), 1.0)
         c.record(1.0, result)
-        outcome.info.update(describe(settings, result, True, c))
+        outcome = Outcome(result, result.success, c, describe(settings, result, True, c))
     info = dict(outcome.info)
     s0, T, lap = float(result.x[0, 0]), result.T, settings.track.extent
     params, track, backend = result.settings.params, settings.track, result.backend
