@@ -78,7 +78,7 @@ def check(settings: OcpSettings) -> None:
 
 
 def mode(settings: OcpSettings) -> str:
-    """"power" or "lap_time"."""
+    """The mode: "power" or "lap_time"."""
     return "power" if settings.power is not None else "lap_time"
 
 

@@ -298,8 +298,9 @@ def _rows(summary: dict) -> list[tuple[str, str]]:
     periodic = summary.get("periodic")
     if periodic is not None:
         rows += [
-            (f"steady lap: {periodic['mode']}", _fmt(periodic["power_W"] or
-                                                     periodic["lap_time_s"])),
+            ("steady lap: power budget [W]", _fmt(periodic["power_W"], 1))
+            if periodic["mode"] == "power"
+            else ("steady lap: lap time [s]", _fmt(periodic["lap_time_s"])),
             ("entry speed [m/s]", _fmt(periodic["entry_speed_m_s"])),
             ("loss scale solved", _fmt(periodic["loss_scale"], 4)),
         ]

@@ -19,7 +19,7 @@ k* + MIN_SCALE_STEP), and the lap at k* is the run's result.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -133,8 +133,13 @@ class Continuation:
 
     def record(self, scale: float, result: OcpResult) -> None:
         """Log a solve (and say it)."""
-        entry = {"loss_scale": scale, "N": result.settings.N, "status": result.status,
-                 "iterations": result.iterations, "solve_seconds": result.solve_seconds}  # fmt: skip
+        entry = {
+            "loss_scale": scale,
+            "N": result.settings.N,
+            "status": result.status,
+            "iterations": result.iterations,
+            "solve_seconds": result.solve_seconds,
+        }
         self.log.append(entry)
         if self.say is not None:
             self.say(
