@@ -70,7 +70,8 @@ def check(settings: OcpSettings) -> None:
         raise ValueError(f"{given[0]} must be a number, got {value!r}")
     if not (math.isfinite(value) and value > 0):
         raise ValueError(f"{given[0]} must be positive and finite, got {value!r}")
-    if "target" in settings._given:  # type: ignore[attr-defined]
+    lap_end = settings.initial_state[0] + track.extent
+    if settings.target is not None and abs(settings.target - lap_end) > 1e-12 * abs(lap_end):
         raise ValueError("periodic rides one lap from the start: give no target")
     if settings.u_weight != 0.0 and settings.lap_time is not None:
         raise ValueError("u_weight applies to periodic's power mode (the lap-time mode's cost "

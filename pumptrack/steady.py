@@ -13,8 +13,9 @@ The power mode first finds the lap-time lap at T_est, the lap time whose loss po
 speed, times EFFICIENCY, is the budget, and solves the power problem from it.
 
 When the full losses cannot be reached, the largest scale k* that still holds a steady lap is
-bracketed to MIN_SCALE_STEP: that is the answer (a lap exists at k*, none was found above
-k* + MIN_SCALE_STEP), and the lap at k* is the run's result.
+bracketed: that is the answer, and the lap at k* is the run's result. A lap exists at k* (it is
+solved); at k_fail < k* + 2 MIN_SCALE_STEP the solver found none from the lap at k* (IPOPT's
+infeasibility verdict or STEP_MAX_ITER iterations without convergence: evidence, not proof).
 """
 
 from __future__ import annotations
@@ -42,8 +43,8 @@ FIRST_STEP = 0.25  #: the first loss-scale step from the lossless lap
 GROWTH = 1.5  #: the next step after a success, as a multiple of the last
 MIN_SCALE_STEP = 1 / 64  #: the bracket of the largest loss scale that holds a lap
 #: Iterations a continuation step may take before it counts as failed (a step that converges
-#: takes 40-150 on the built-in tracks; an infeasible one ends in IPOPT's restoration).
-STEP_MAX_ITER = 400
+#: takes 30-300 on the built-in tracks; an infeasible one ends in IPOPT's restoration).
+STEP_MAX_ITER = 300
 #: Mean positive link power over the loss power at the mean speed, on the oval's 8 s lap with
 #: asphalt losses (102.6 W against 89 W): what the power mode's first lap time assumes.
 EFFICIENCY = 1.15
@@ -108,7 +109,7 @@ class Continuation:
     backend: str
     guess: Guess  #: the solution at ``scale`` (at 0: the lossless lap)
     scale: float = 0.0  #: the largest scale solved
-    failed: float | None = None  #: the smallest scale tried that failed
+    failed: float | None = None  #: the last scale tried above ``scale`` that failed
     step: float = FIRST_STEP
     log: list[dict] = field(default_factory=list)  #: per solve: scale, status, iterations, s
     result: OcpResult | None = None  #: the solution at ``scale`` (None at 0)
@@ -127,8 +128,10 @@ class Continuation:
         if result.success:
             self.scale, self.result = scale, result
             self.guess = guess_of(result)
+            if self.failed is not None and self.failed <= scale:
+                self.failed = None  # failed from further away: solved from closer
         else:
-            self.failed = scale if self.failed is None else min(self.failed, scale)
+            self.failed = scale
         return result.success
 
     def record(self, scale: float, result: OcpResult) -> None:
@@ -148,13 +151,12 @@ class Continuation:
             )
 
     def advance(self, until: float = 1.0) -> None:
-        """Grow the scale towards ``until`` (exclusive when it is 1: the full problem is the
-        caller's) until it gets there or the step falls below MIN_SCALE_STEP."""
+        """Grow the scale towards ``until`` (the full losses themselves only with
+        ``include_full``) until it gets there or the step falls below MIN_SCALE_STEP: after a
+        failure the step halves, after a success it grows by GROWTH."""
         while self.scale < until and self.step >= MIN_SCALE_STEP:
             nxt = min(until, self.scale + self.step)
-            if self.failed is not None:
-                nxt = min(nxt, self.scale + (self.failed - self.scale) / 2)
-            if nxt >= 1.0 and until >= 1.0 and not self.include_full:
+            if nxt >= 1.0 and not self.include_full:
                 return
             if self.attempt(nxt):
                 self.step *= GROWTH
@@ -243,15 +245,17 @@ def _solve(settings: OcpSettings, backend: str, say) -> Outcome:
     from pumptrack.ocp import solve as solve_ocp
 
     c = start(settings, backend, say)
-    if settings.lap_time is not None or c.scale >= 1.0:
+    stalled = c.step < MIN_SCALE_STEP  # the continuation's bracket is the answer already
+    if not stalled and (settings.lap_time is not None or c.scale >= 1.0):
         result = solve_ocp(settings, backend, guess=c.guess)
         c.record(1.0, result)
         if result.success or settings.power is not None:  # the power mode's: a solver failure
             return Outcome(result, result.success, c, describe(settings, result, True, c))
         c.failed = 1.0
     c.include_full = True
-    c.step = max(c.step, MIN_SCALE_STEP)
-    c.advance()
+    if not stalled:
+        c.step = (1.0 - c.scale) / 2
+        c.advance()
     if c.result is None:
         raise NoGuessError(
             f"periodic: no steady lap found even at {c.failed:.3g} of the losses: the lap may be "

@@ -157,7 +157,7 @@ def test_mean_power_is_the_positive_link_work_over_time(lap: OcpResult) -> None:
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"objective": "periodic"}, r"periodic \(a steady lap\) is not solvable yet \(issue 11\)"),
+        ({"objective": "periodic"}, "periodic needs losses"),
         ({"objective": "sprint"}, "objective must be one of"),
         ({"objective": "min-time", "T": 4.0}, "T and h apply to the distance objective"),
         ({"intervals": 300}, "N applies to the free-time objectives"),
@@ -229,7 +229,7 @@ def test_command_line_laps_implies_the_objective(tmp_path) -> None:
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--objective", "periodic"], "periodic (a steady lap) is not solvable yet (issue 11)"),
+        (["--objective", "periodic"], "periodic needs losses"),
         (["--objective", "min-time", "--x0", "0", "0", "0.4", "0"], "no initial guess reaches"),
         (["--objective", "min-time", "--T", "3"], "T and h apply to the distance objective"),
         (["--laps", "2", "--track", "rollers"], "laps needs a closed track"),
