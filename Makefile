@@ -2,7 +2,7 @@
 PYTHON ?= $(if $(wildcard .venv/bin/python),.venv/bin/python,python3)
 SOLVE = $(PYTHON) -m pumptrack.solve --out results
 
-.PHONY: help derive check-appendix test solve figures report docs api bench lint clean
+.PHONY: help derive check-appendix test solve figures report docs docs-periodic api bench lint clean
 
 help:
 	@echo "make derive          derive the model, check Appendix A, regenerate generated/ and the survey track"
@@ -11,7 +11,8 @@ help:
 	@echo "make solve           solve the paper's OCP into results/"
 	@echo "make figures         redraw the figures of results/ (solves first if needed)"
 	@echo "make report          rewrite results/report.md (solves first if needed)"
-	@echo "make docs            docs/results/ (the paper), docs/tracks/oval/, docs/jumps/ (and its optimum/): reports, summaries, PNGs; docs/viewer.png"
+	@echo "make docs            docs/results/ (the paper), docs/tracks/oval/ (and its periodic/), docs/jumps/ (and its optimum/): reports, summaries, PNGs; docs/viewer.png"
+	@echo "make docs-periodic   only docs/tracks/oval/periodic/ (a steady lap of the oval at 150 W)"
 	@echo "make api             the API reference from the docstrings (Sphinx) into build/api/"
 	@echo "make bench           benchmarks into bench/results.json and bench/results.md"
 	@echo "make lint            ruff, then mypy"
@@ -49,10 +50,18 @@ docs:
 	$(PYTHON) -m pumptrack.solve --quiet --track oval --out docs/tracks/oval
 	rm -f docs/tracks/oval/*.svg docs/tracks/oval/trajectory.csv docs/tracks/oval/warm_start.json docs/tracks/oval/ride.html
 	$(PYTHON) -m pumptrack.report docs/tracks/oval
+	$(MAKE) docs-periodic
 	$(PYTHON) -m pumptrack.simulate --scenario roller-benchmark --jumps --quiet --out docs/jumps
 	rm -f docs/jumps/*.svg docs/jumps/trajectory.csv
 	$(PYTHON) -m pumptrack.solve --scenario roller-benchmark --jumps --quiet --out docs/jumps/optimum
 	rm -f docs/jumps/optimum/*.svg docs/jumps/optimum/trajectory.csv docs/jumps/optimum/ride.html
+
+# A steady lap of the oval with asphalt losses at a mean positive link power of 150 W (README,
+# Periodic); also run alone.
+docs-periodic:
+	$(PYTHON) -m pumptrack.solve --quiet --track oval --losses asphalt --power 150 --out docs/tracks/oval/periodic
+	rm -f docs/tracks/oval/periodic/*.svg docs/tracks/oval/periodic/trajectory.csv docs/tracks/oval/periodic/warm_start.json docs/tracks/oval/periodic/ride.html
+	$(PYTHON) -m pumptrack.report docs/tracks/oval/periodic
 
 # Every warning is an error (-W); --keep-going lists them all before failing.
 api:

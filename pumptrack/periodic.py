@@ -181,8 +181,8 @@ class Periodic(FreeTime):
         T = guess.T if guess.T is not None else s.lap_time
         assert T is not None, "a guess of the power mode carries its T"
         h = T / s.N
-        d = derived.evaluate(h * np.arange(s.N + 1), guess.x, guess.u, h, s.params, s.track,
-                             backend)  # fmt: skip
+        t = h * np.arange(s.N + 1, dtype=np.float64)
+        d = derived.evaluate(t, guess.x, guess.u, h, s.params, s.track, backend)
         sigma = np.maximum(d.stage_contact.power_link, 0.0)
         return Guess(guess.x, guess.u, guess.lam_x, guess.lam_g, T, sigma)
 

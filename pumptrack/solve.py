@@ -5,7 +5,8 @@ track's defaults come from its file), runs the passive comparison, writes trajec
 summary.json, ride.html (the 3-D viewer), report.md and the figures to --out (with
 ``--animate``, ride.mp4 or ride.gif too), and prints a short table.
 Exit status: 0 solved, 1 IPOPT did not succeed (files still written, status recorded),
-2 bad input (nothing solved).
+2 bad input (nothing solved), 3 periodic: no steady lap at the given losses (the answer, the
+largest loss scale that holds one, in summary.json's ``periodic``; the files hold that lap).
 """
 
 from __future__ import annotations

@@ -10,7 +10,9 @@ straight to the full asphalt losses IPOPT reports the problem infeasible; by con
 solves.
 
 The power mode first finds the lap-time lap at T_est, the lap time whose loss power at its mean
-speed, times EFFICIENCY, is the budget, and solves the power problem from it.
+speed, times EFFICIENCY, is the budget (lengthened until its lossless lap stays on the ground),
+then lap-time laps towards the budget (continuation in the lap time, :func:`towards_power`),
+and solves the power problem from the closest.
 
 When the full losses cannot be reached, the largest scale k* that still holds a steady lap is
 bracketed: that is the answer, and the lap at k* is the run's result. A lap exists at k* (it is
@@ -39,8 +41,8 @@ if TYPE_CHECKING:
     from pumptrack.ocp import OcpResult, OcpSettings
     from pumptrack.passive import PassiveRun
 
-FIRST_STEP = 0.25  #: the first loss-scale step from the lossless lap
-GROWTH = 1.5  #: the next step after a success, as a multiple of the last
+FIRST_STEP = 1 / 32  #: the first loss-scale step from the lossless lap (the hardest: see below)
+GROWTH = 2.0  #: the next step after a success, as a multiple of the last
 MIN_SCALE_STEP = 1 / 64  #: the bracket of the largest loss scale that holds a lap
 #: Iterations a continuation step may take before it counts as failed (a step that converges
 #: takes 30-300 on the built-in tracks; an infeasible one ends in IPOPT's restoration).
@@ -51,6 +53,11 @@ EFFICIENCY = 1.15
 #: Intervals of the continuation (and of the largest loss scale's search) when the settings
 #: have more: the settings' N then refines its lap.
 COARSE_N = 100
+#: The power mode's lap-time steps towards the budget: at most LAP_TIME_STEPS, each changing
+#: T by at most MAX_RETIME, until the lap's mean power is within POWER_MATCH of the budget.
+LAP_TIME_STEPS = 6
+MAX_RETIME = 1.25
+POWER_MATCH = 0.05
 #: Points of the centreline's arc-length quadrature (periodic trapezoid: spectral).
 ARC_POINTS = 4096
 
@@ -86,9 +93,11 @@ def lossless_lap(settings: OcpSettings, T: float, backend: str) -> Guess:
     def roll(ds0: float) -> FloatArray:
         return simulate((s0, ds0, l0, 0.0), np.zeros(n), T / n, lossless, backend, s.track).x
 
+    target = s.target
+
     def miss(ds0: float) -> float:
         try:
-            return float(roll(ds0)[-1, 0]) - s.target
+            return float(roll(ds0)[-1, 0]) - target
         except FloatingPointError:
             return np.inf
     guess = s.track.extent / T
@@ -138,6 +147,7 @@ class Continuation:
         """Log a solve (and say it)."""
         entry = {
             "loss_scale": scale,
+            "lap_time_s": result.settings.lap_time,
             "N": result.settings.N,
             "status": result.status,
             "iterations": result.iterations,
@@ -172,6 +182,7 @@ def guess_of(result: OcpResult) -> Guess:
 def estimated_lap_time(settings: OcpSettings) -> float:
     """T_est of the power mode: EFFICIENCY (c_rr m g v + rho CdA v^3 / 2) = P at v = L / T."""
     p, P = settings.params, settings.power
+    assert P is not None
     m = p.m_b + p.m_r
 
     def excess(v: float) -> float:
@@ -181,17 +192,73 @@ def estimated_lap_time(settings: OcpSettings) -> float:
     return lap_length(settings.track) / v
 
 
-def lap_time_problem(settings: OcpSettings) -> OcpSettings:
-    """The lap-time problem the continuation solves: itself, or the power mode's at T_est."""
+def on_the_ground(settings: OcpSettings, guess: Guess, backend: str) -> bool:
+    """Whether a lossless lap keeps N >= 0 at its grid points and RK4 stages."""
+    from pumptrack import derived  # derived reads results of the OCP
+
+    s, T = settings, guess.T
+    assert T is not None
+    lossless = Params(**{**s.params.as_dict(), "c_rr": 0.0, "CdA": 0.0})
+    t = T / s.N * np.arange(s.N + 1, dtype=np.float64)
+    d = derived.evaluate(t, guess.x, guess.u, T / s.N, lossless, s.track, backend)
+    return bool(min(d.contact.normal.min(), d.stage_contact.normal.min()) >= 0.0)
+
+
+def lap_time_problem(settings: OcpSettings, backend: str) -> OcpSettings:
+    """The lap-time problem the continuation solves: itself, or the power mode's at T_est,
+    lengthened by 10 % at a time (up to 12 times) until its lossless lap stays on the ground."""
     if settings.lap_time is not None:
         return settings
-    return settings.with_(power=None, lap_time=estimated_lap_time(settings), u_weight=0.0)
+    T = estimated_lap_time(settings)
+    sub = settings.with_(power=None, lap_time=T, u_weight=0.0)
+    for _ in range(12):
+        if on_the_ground(sub, lossless_lap(sub, T, backend), backend):
+            break
+        T *= 1.1
+        sub = sub.with_(lap_time=T)
+    return sub
+
+
+def retimed(guess: Guess, T: float) -> Guess:
+    """A lap of the same path in s ridden in T: s', l' scaled by T_0 / T, u by its square."""
+    assert guess.T is not None
+    r = guess.T / T
+    x = np.array(guess.x, float)
+    x[:, 1] *= r
+    x[:, 3] *= r
+    return Guess(x, np.asarray(guess.u) * r**2, T=T)
+
+
+def towards_power(c: Continuation, power: float) -> None:
+    """From the continuation's lap at the full losses, lap-time laps towards the one whose mean
+    positive power is the budget (within POWER_MATCH; the lap time scaled by (P / budget)^(1/2)
+    first, then by the secant in log P over log T, by at most MAX_RETIME a step): the power
+    mode's guess. Stops at the first lap time that does not solve."""
+    from pumptrack.ocp import solve as solve_ocp
+
+    assert c.result is not None and c.settings.lap_time is not None
+    T, P = c.settings.lap_time, c.result.objective
+    exponent = -2.0  # P ~ T^-2 (rolling ~ v, air ~ v^3)
+    for _ in range(LAP_TIME_STEPS):
+        if abs(P - power) <= POWER_MATCH * power:
+            return
+        ratio = float(np.clip((power / P) ** (1 / exponent), 1 / MAX_RETIME, MAX_RETIME))
+        sub = c.settings.with_(lap_time=T * ratio)
+        capped = sub.with_(max_iter=min(STEP_MAX_ITER, sub.max_iter))
+        result = solve_ocp(capped, c.backend, guess=retimed(c.guess, T * ratio))
+        c.record(1.0, result)
+        if not result.success:
+            return
+        if result.objective != P:
+            exponent = float(np.log(result.objective / P) / np.log(ratio)) or exponent
+        c.settings, c.result, c.guess = sub, result, guess_of(result)
+        T, P = T * ratio, result.objective
 
 
 def start(settings: OcpSettings, backend: str, say=None) -> Continuation:
     """The continuation of the settings' lap-time problem, up to just below the full losses (the
     lap-time mode: the full problem is the caller's solve) or at them (the power mode)."""
-    sub = lap_time_problem(settings)
+    sub = lap_time_problem(settings, backend)
     assert sub.lap_time is not None
     c = Continuation(sub, backend, lossless_lap(sub, sub.lap_time, backend), say=say)
     c.include_full = settings.power is not None
@@ -224,7 +291,9 @@ def solve(settings: OcpSettings, backend: str = "native", say=None) -> Outcome:
         return _solve(settings, backend, say)
     coarse = _solve(settings.with_(intervals=COARSE_N), backend, say)
     scale = 1.0 if coarse.exists else coarse.continuation.scale
-    fine = scaled(settings, scale)
+    # no lap at the full losses: the answer's problem (the power mode's: at its lap time)
+    fine = settings if coarse.exists else scaled(coarse.continuation.settings, scale)
+    fine = fine.with_(intervals=settings.N)
     result = solve_ocp(fine, backend, guess=refined(coarse.result, settings.N))
     c = coarse.continuation
     c.record(scale, result)
@@ -246,6 +315,8 @@ def _solve(settings: OcpSettings, backend: str, say) -> Outcome:
 
     c = start(settings, backend, say)
     stalled = c.step < MIN_SCALE_STEP  # the continuation's bracket is the answer already
+    if settings.power is not None and c.scale >= 1.0:
+        towards_power(c, settings.power)
     if not stalled and (settings.lap_time is not None or c.scale >= 1.0):
         result = solve_ocp(settings, backend, guess=c.guess)
         c.record(1.0, result)
