@@ -22,6 +22,7 @@ infeasibility verdict or STEP_MAX_ITER iterations without convergence: evidence,
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -36,11 +37,12 @@ from pumptrack.params import Params
 from pumptrack.simulate import simulate
 
 if TYPE_CHECKING:
-    from collections.abc import Callable
-
     from pumptrack.ocp import OcpResult, OcpSettings
     from pumptrack.passive import PassiveRun
+    from pumptrack.tracks import Track
 
+#: Where progress lines go (None: nowhere).
+Say = Callable[[str], None] | None
 FIRST_STEP = 1 / 32  #: the first loss-scale step from the lossless lap (the hardest: see below)
 GROWTH = 2.0  #: the next step after a success, as a multiple of the last
 MIN_SCALE_STEP = 1 / 64  #: the bracket of the largest loss scale that holds a lap
@@ -63,19 +65,13 @@ ARC_POINTS = 4096
 
 
 def scaled(settings: OcpSettings, scale: float) -> OcpSettings:
-    """The settings with c_rr and CdA multiplied by ``scale``."""
+    """The settings with c_rr and CdA multiplied by ``scale`` (> 0: periodic needs losses)."""
     p = settings.params
     params = Params(**{**p.as_dict(), "c_rr": p.c_rr * scale, "CdA": p.CdA * scale})
-    return replace_params(settings, params)
+    return settings.with_(params=params)
 
 
-def replace_params(settings: OcpSettings, params: Params) -> OcpSettings:
-    """``settings.with_(params=...)``, also for a lossless ``params`` (scale 0: no solve, no
-    check)."""
-    return settings.with_(params=params) if params.has_losses else settings
-
-
-def lap_length(track) -> float:
+def lap_length(track: Track) -> float:
     """The centreline's length over one lap [m]."""
     s = np.linspace(0.0, track.extent, ARC_POINTS, endpoint=False)
     jet = track.jet(s, 1)
@@ -83,15 +79,20 @@ def lap_length(track) -> float:
     return float(np.mean(np.linalg.norm(tangent, axis=1)) * track.extent)
 
 
+def lossless(params: Params) -> Params:
+    """The parameters without rolling resistance and air drag."""
+    return Params(**{**params.as_dict(), "c_rr": 0.0, "CdA": 0.0})
+
+
 def lossless_lap(settings: OcpSettings, T: float, backend: str) -> Guess:
     """The passive lap of N steps of T / N without losses, l held at x0's l: periodic, no work."""
     s = settings
-    n, lossless = s.N, Params(**{**s.params.as_dict(), "c_rr": 0.0, "CdA": 0.0})
+    n, params = s.N, lossless(s.params)
     s0, _, l0, _ = s.initial_state
     assert s.target is not None
 
     def roll(ds0: float) -> FloatArray:
-        return simulate((s0, ds0, l0, 0.0), np.zeros(n), T / n, lossless, backend, s.track).x
+        return simulate((s0, ds0, l0, 0.0), np.zeros(n), T / n, params, backend, s.track).x
 
     target = s.target
 
@@ -100,6 +101,7 @@ def lossless_lap(settings: OcpSettings, T: float, backend: str) -> Guess:
             return float(roll(ds0)[-1, 0]) - target
         except FloatingPointError:
             return np.inf
+
     guess = s.track.extent / T
     lo, hi = guess / 2, guess * 2
     for _ in range(20):
@@ -120,9 +122,10 @@ class Continuation:
     scale: float = 0.0  #: the largest scale solved
     failed: float | None = None  #: the last scale tried above ``scale`` that failed
     step: float = FIRST_STEP
-    log: list[dict] = field(default_factory=list)  #: per solve: scale, status, iterations, s
+    #: per solve: loss scale, lap time, N, status, iterations, solve time
+    log: list[dict] = field(default_factory=list)
     result: OcpResult | None = None  #: the solution at ``scale`` (None at 0)
-    say: Callable[[str], None] | None = None
+    say: Say = None
     include_full: bool = False  #: whether advance solves the full problem itself
 
     def attempt(self, scale: float) -> bool:
@@ -160,12 +163,12 @@ class Continuation:
                 f"{result.iterations} iterations, {result.solve_seconds:.2f} s"
             )
 
-    def advance(self, until: float = 1.0) -> None:
-        """Grow the scale towards ``until`` (the full losses themselves only with
-        ``include_full``) until it gets there or the step falls below MIN_SCALE_STEP: after a
-        failure the step halves, after a success it grows by GROWTH."""
-        while self.scale < until and self.step >= MIN_SCALE_STEP:
-            nxt = min(until, self.scale + self.step)
+    def advance(self) -> None:
+        """Grow the scale towards 1 (the full losses themselves only with ``include_full``)
+        until it gets there or the step falls below MIN_SCALE_STEP: after a failure the step
+        halves, after a success it grows by GROWTH."""
+        while self.scale < 1.0 and self.step >= MIN_SCALE_STEP:
+            nxt = min(1.0, self.scale + self.step)
             if nxt >= 1.0 and not self.include_full:
                 return
             if self.attempt(nxt):
@@ -198,9 +201,8 @@ def on_the_ground(settings: OcpSettings, guess: Guess, backend: str) -> bool:
 
     s, T = settings, guess.T
     assert T is not None
-    lossless = Params(**{**s.params.as_dict(), "c_rr": 0.0, "CdA": 0.0})
     t = T / s.N * np.arange(s.N + 1, dtype=np.float64)
-    d = derived.evaluate(t, guess.x, guess.u, T / s.N, lossless, s.track, backend)
+    d = derived.evaluate(t, guess.x, guess.u, T / s.N, lossless(s.params), s.track, backend)
     return bool(min(d.contact.normal.min(), d.stage_contact.normal.min()) >= 0.0)
 
 
@@ -255,7 +257,7 @@ def towards_power(c: Continuation, power: float) -> None:
         T, P = T * ratio, result.objective
 
 
-def start(settings: OcpSettings, backend: str, say=None) -> Continuation:
+def start(settings: OcpSettings, backend: str, say: Say = None) -> Continuation:
     """The continuation of the settings' lap-time problem, up to just below the full losses (the
     lap-time mode: the full problem is the caller's solve) or at them (the power mode)."""
     sub = lap_time_problem(settings, backend)
@@ -282,7 +284,7 @@ class Outcome:
     info: dict
 
 
-def solve(settings: OcpSettings, backend: str = "native", say=None) -> Outcome:
+def solve(settings: OcpSettings, backend: str = "native", say: Say = None) -> Outcome:
     """The continuation on COARSE_N intervals, then the settings' N from its lap interpolated
     (README, Periodic: 7.4 s against 25.7 s for the continuation on N = 500 itself)."""
     from pumptrack.ocp import solve as solve_ocp
@@ -309,7 +311,7 @@ def refined(result: OcpResult, n: int) -> Guess:
     return Guess(x, u, T=result.T)
 
 
-def _solve(settings: OcpSettings, backend: str, say) -> Outcome:
+def _solve(settings: OcpSettings, backend: str, say: Say) -> Outcome:
     """Continuation, the full problem, and the largest loss scale if that fails."""
     from pumptrack.ocp import solve as solve_ocp
 
@@ -328,9 +330,17 @@ def _solve(settings: OcpSettings, backend: str, say) -> Outcome:
         c.step = (1.0 - c.scale) / 2
         c.advance()
     if c.result is None:
+        T = c.settings.lap_time
+        assert T is not None
+        lifts = not on_the_ground(c.settings, lossless_lap(c.settings, T, backend), backend)
+        why = (
+            f"at {T:.4g} s even the lossless passive lap leaves the ground (N < 0): try a longer "
+            "lap time or --power"
+            if lifts
+            else "the lap may be out of reach of the l and u bounds"
+        )
         raise NoGuessError(
-            f"periodic: no steady lap found even at {c.failed:.3g} of the losses: the lap may be "
-            "out of reach of the l and u bounds (or of N >= 0)"
+            f"periodic: no steady lap found even at {c.failed:.3g} of the losses; {why}"
         )
     return Outcome(c.result, False, c, describe(settings, c.result, False, c))
 
