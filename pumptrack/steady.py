@@ -27,7 +27,6 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.optimize import brentq
 
 from pumptrack import dynamics, layout, periodic
 from pumptrack.arrays import FloatArray
@@ -101,6 +100,8 @@ def lossless_lap(settings: OcpSettings, T: float, backend: str) -> Guess:
             return float(roll(ds0)[-1, 0]) - target
         except FloatingPointError:
             return np.inf
+
+    from scipy.optimize import brentq  # 0.4 s to import: only the periodic problems need it
 
     guess = s.track.extent / T
     lo, hi = guess / 2, guess * 2
@@ -190,6 +191,8 @@ def estimated_lap_time(settings: OcpSettings) -> float:
 
     def excess(v: float) -> float:
         return EFFICIENCY * (p.c_rr * m * p.g_grav * v + 0.5 * p.rho * p.CdA * v**3) - P
+
+    from scipy.optimize import brentq  # as in lossless_lap
 
     v = brentq(excess, 1e-6, 1e3)
     return lap_length(settings.track) / v
