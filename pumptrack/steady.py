@@ -51,6 +51,14 @@ STEP_MAX_ITER = 300
 #: Mean positive link power over the loss power at the mean speed, on the oval's 8 s lap with
 #: asphalt losses (102.6 W against 89 W): what the power mode's first lap time assumes.
 EFFICIENCY = 1.15
+#: The power mode's first lap time keeps its lossless lap this far on the ground (a fraction of
+#: the weight): from the oval's 6.13 s lap, whose lossless lap leaves the ground (N down to
+#: -780 N), the continuation stalled at 0.87 of the asphalt losses; from 7.66 s (-71 N) and
+#: 8.4 s it reached them.
+GROUND_MARGIN = 0.05
+#: How many times the power mode lengthens its first lap time by MAX_RETIME when the
+#: continuation stalls there, before the largest loss scale is the answer.
+RETRIES = 2
 #: Intervals of the continuation (and of the largest loss scale's search) when the settings
 #: have more: the settings' N then refines its lap.
 COARSE_N = 100
@@ -198,26 +206,30 @@ def estimated_lap_time(settings: OcpSettings) -> float:
     return lap_length(settings.track) / v
 
 
-def on_the_ground(settings: OcpSettings, guess: Guess, backend: str) -> bool:
-    """Whether a lossless lap keeps N >= 0 at its grid points and RK4 stages."""
+def on_the_ground(
+    settings: OcpSettings, guess: Guess, backend: str, margin: float = 0.0
+) -> bool:
+    """Whether a lossless lap keeps N >= margin m g at its grid points and RK4 stages."""
     from pumptrack import derived  # derived reads results of the OCP
 
     s, T = settings, guess.T
     assert T is not None
     t = T / s.N * np.arange(s.N + 1, dtype=np.float64)
     d = derived.evaluate(t, guess.x, guess.u, T / s.N, lossless(s.params), s.track, backend)
-    return bool(min(d.contact.normal.min(), d.stage_contact.normal.min()) >= 0.0)
+    weight = (s.params.m_b + s.params.m_r) * s.params.g_grav
+    return bool(min(d.contact.normal.min(), d.stage_contact.normal.min()) >= margin * weight)
 
 
 def lap_time_problem(settings: OcpSettings, backend: str) -> OcpSettings:
     """The lap-time problem the continuation solves: itself, or the power mode's at T_est,
-    lengthened by 10 % at a time (up to 12 times) until its lossless lap stays on the ground."""
+    lengthened by 10 % at a time (up to 40 times) until its lossless lap keeps N >=
+    GROUND_MARGIN m g."""
     if settings.lap_time is not None:
         return settings
     T = estimated_lap_time(settings)
     sub = settings.with_(power=None, lap_time=T, u_weight=0.0)
-    for _ in range(12):
-        if on_the_ground(sub, lossless_lap(sub, T, backend), backend):
+    for _ in range(40):
+        if on_the_ground(sub, lossless_lap(sub, T, backend), backend, GROUND_MARGIN):
             break
         T *= 1.1
         sub = sub.with_(lap_time=T)
@@ -262,12 +274,18 @@ def towards_power(c: Continuation, power: float) -> None:
 
 def start(settings: OcpSettings, backend: str, say: Say = None) -> Continuation:
     """The continuation of the settings' lap-time problem, up to just below the full losses (the
-    lap-time mode: the full problem is the caller's solve) or at them (the power mode)."""
+    lap-time mode: the full problem is the caller's solve) or at them (the power mode, which
+    lengthens its lap time RETRIES times by MAX_RETIME if it stalls)."""
     sub = lap_time_problem(settings, backend)
-    assert sub.lap_time is not None
-    c = Continuation(sub, backend, lossless_lap(sub, sub.lap_time, backend), say=say)
-    c.include_full = settings.power is not None
-    c.advance()
+    log: list[dict] = []
+    for _ in range(1 + (RETRIES if settings.power is not None else 0)):
+        assert sub.lap_time is not None
+        c = Continuation(sub, backend, lossless_lap(sub, sub.lap_time, backend), say=say, log=log)
+        c.include_full = settings.power is not None
+        c.advance()
+        if c.scale >= 1.0 or settings.power is None:
+            break
+        sub = sub.with_(lap_time=sub.lap_time * MAX_RETIME)
     return c
 
 
