@@ -56,9 +56,12 @@ EFFICIENCY = 1.15
 #: -780 N), the continuation stalled at 0.87 of the asphalt losses; from 7.66 s (-71 N) and
 #: 8.4 s it reached them.
 GROUND_MARGIN = 0.05
-#: How many times the power mode lengthens its first lap time by MAX_RETIME when the
-#: continuation stalls there, before the largest loss scale is the answer.
-RETRIES = 2
+#: The power mode's lap times tried, as factors on its first, while the continuation stalls
+#: below the full losses (a longer lap stays on the ground more easily, a shorter one gains more
+#: by pumping: the oval's 6.13 s lap stalled at 0.87, its 7.66 s lap reached 1; the paper's
+#: track holds 0.48 of the asphalt losses at 7.6 s, 0.80 at 5.5 s); the largest scale over them
+#: is the answer.
+RETIMES = (1.0, 1.25, 1 / 1.25)
 #: Intervals of the continuation (and of the largest loss scale's search) when the settings
 #: have more: the settings' N then refines its lap.
 COARSE_N = 100
@@ -275,18 +278,24 @@ def towards_power(c: Continuation, power: float) -> None:
 def start(settings: OcpSettings, backend: str, say: Say = None) -> Continuation:
     """The continuation of the settings' lap-time problem, up to just below the full losses (the
     lap-time mode: the full problem is the caller's solve) or at them (the power mode, which
-    lengthens its lap time RETRIES times by MAX_RETIME if it stalls)."""
+    tries the RETIMES of its lap time while it stalls: the best is returned)."""
     sub = lap_time_problem(settings, backend)
+    assert sub.lap_time is not None
+    tried = [1.0] if settings.power is None else RETIMES
     log: list[dict] = []
-    for _ in range(1 + (RETRIES if settings.power is not None else 0)):
-        assert sub.lap_time is not None
-        c = Continuation(sub, backend, lossless_lap(sub, sub.lap_time, backend), say=say, log=log)
+    best: Continuation | None = None
+    for factor in tried:
+        at = sub.with_(lap_time=sub.lap_time * factor)
+        assert at.lap_time is not None
+        c = Continuation(at, backend, lossless_lap(at, at.lap_time, backend), say=say, log=log)
         c.include_full = settings.power is not None
         c.advance()
-        if c.scale >= 1.0 or settings.power is None:
+        if best is None or c.scale > best.scale:
+            best = c
+        if c.scale >= 1.0:
             break
-        sub = sub.with_(lap_time=sub.lap_time * MAX_RETIME)
-    return c
+    assert best is not None
+    return best
 
 
 def initial_guess(settings: OcpSettings, backend: str) -> Guess:
@@ -382,8 +391,12 @@ def describe(settings: OcpSettings, result: OcpResult, exists: bool, c: Continua
         "lap_length_m": lap_length(track),
         #: the slacks' quadrature W+ / T (the NLP's; mean_power_W is derived's replay of it)
         "mean_power_slack_W": power,
+        #: None without a budget in the lap's problem (lap-time mode, or no lap: the answer's
+        #: lap is a lap-time lap)
         "power_budget_active": (
-            None if settings.power is None else bool(power >= settings.power * (1 - 1e-6))
+            None
+            if settings.power is None or not exists
+            else bool(power >= settings.power * (1 - 1e-6))
         ),
         "entry_state": x[0].tolist(),
         "periodicity_error": float(np.max(np.abs(x[-1] - x[0] - shift))),
