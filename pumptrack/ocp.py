@@ -522,7 +522,7 @@ def build_nlp(
         free = steps is not None
         path = path_step(settings.params, settings.h, backend, settings.track, free=free)
         quantities = path_constraints.stage_quantities(path, st.X, st.U, steps)
-    limits = path_constraints.rows(settings.limits, quantities)
+    limits = path_constraints.limit_rows(settings.limits, quantities)
     if quantities is not None:
         limits += objective.path_rows(st, quantities)
     g_main, lbg_main, ubg_main, kinds = st.constraints(x_next, limits, objective.carried(st))
