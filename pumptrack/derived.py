@@ -57,6 +57,13 @@ class Derived:
         """K + U at the grid points [J]."""
         return self.kin.kinetic + self.kin.potential
 
+    @property
+    def energy_residual(self) -> FloatArray:
+        """``K + U - (K + U)(0) - W_link + W_rolling + W_air`` [J]: zero for the exact dynamics
+        (with or without losses, whatever the rider does), so the integrator's error."""
+        balance = self.work_link - self.work_rolling - self.work_air
+        return self.energy - self.energy[0] - balance
+
 
 def _stages(x: FloatArray, u: FloatArray, h: float, params, backend, track) -> FloatArray:
     """States at the four RK4 stages of every interval, shape (N, 4, 4)."""
@@ -166,9 +173,10 @@ class Evaluation:
     passive: dict[str, Derived]
 
     def drift(self, label: str) -> FloatArray:
-        """(E(t) - E(0)) / ``|E(0)|`` of K + U along a passive run: the integrator's error there."""
-        energy = self.passive[label].energy
-        return (energy - energy[0]) / abs(energy[0])
+        """The energy balance's residual along a passive run relative to ``|E(0)|``, E = K + U:
+        without losses (u = 0, l' = 0) the drift of E; the integrator's error either way."""
+        run = self.passive[label]
+        return run.energy_residual / abs(run.energy[0])
 
 
 def evaluate_solution(result: OcpResult, runs: Sequence[PassiveRun]) -> Evaluation:

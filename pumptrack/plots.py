@@ -64,6 +64,8 @@ OPTIMUM = "#1f4e79"
 MEASURED = "#b2182b"
 BOUND = "0.35"
 PASSIVE = {"l_min": "#e08214", "l_mid": "#8073ac", "l_max": "#1b9e77"}
+#: The share of the weight the ground must carry for the grip panel to draw S, T over N.
+GRIP_MIN_LOAD = 0.05
 #: The formats figures can be written in; PNG always, SVG on request (--svg).
 FORMATS = ("png", "svg")
 
@@ -261,7 +263,7 @@ def _versus_passive(d: FigureData) -> Figure:
 
 
 def _energy(d: FigureData) -> Figure:
-    """Relative drift of K + U along the passive runs (exactly conserved by the ODE)."""
+    """The energy balance's residual along the passive runs (zero for the exact dynamics)."""
     fig = Figure(figsize=(7.6, 3.2))
     ax = fig.subplots()
     worst = 0.0
@@ -273,10 +275,15 @@ def _energy(d: FigureData) -> Figure:
         )
     ax.ticklabel_format(axis="y", style="sci", scilimits=(0, 0))
     frame(fig, top=TOP + 0.1, bottom=BOTTOM + legend_below(fig, [ax], ncols=3))
+    if d.result.settings.params.has_losses:
+        ylabel = r"$(E(t) - E(0) - W_\mathrm{link} + W_\mathrm{loss})\,/\,E(0)$ [-]"
+        what = "Energy balance"
+    else:
+        ylabel, what = r"$(E(t) - E(0))\,/\,E(0)$ [-]", "Energy"
     ax.set(
         xlabel="t [s]",
-        ylabel=r"$(E(t) - E(0))\,/\,E(0)$ [-]",
-        title=rf"Energy $E = K + U$ along the $u = 0$ runs (RK4, h = {d.result.h:.4g} s): "
+        ylabel=ylabel,
+        title=rf"{what} $E = K + U$ along the $u = 0$ runs (RK4, h = {d.result.h:.4g} s): "
         f"max |drift| = {worst:.1e}",
     )
     return fig
@@ -297,8 +304,11 @@ def _contact(d: FigureData) -> Figure:
     a.fill_between(r.t, c.normal, 0.0, where=c.normal < 0, color=MEASURED, alpha=0.3)
     a.set(ylabel="N [N]", title="Ground force on the bike, normal to the surface")
     a.legend(loc="upper right", ncols=2)
-    grip = np.where(c.normal > 0, c.grip, np.nan)
-    b.plot(r.t, grip, color=OPTIMUM, label=r"$\sqrt{S^2 + T^2} / N$ where $N > 0$")
+    # where N nears 0 the ratio grows without bound (2e8 on a crest ridden at N = 0): drawn
+    # where the ground carries at least GRIP_MIN_LOAD of the weight
+    grip = np.where(c.normal > GRIP_MIN_LOAD * weight, c.grip, np.nan)
+    where = f"where $N >$ {GRIP_MIN_LOAD:.0%} of the weight"
+    b.plot(r.t, grip, color=OPTIMUM, label=r"$\sqrt{S^2 + T^2} / N$ " + where)
     b.set(ylabel="grip needed [-]", title="Friction coefficient the line needs")
     b.legend(loc="upper right")
     e.plot(r.t, c.power_link / 1e3, color=OPTIMUM, label=r"$P_\mathrm{link} = (F_r \cdot n)\,l'$")
@@ -370,7 +380,10 @@ FIGURES: tuple[FigureSpec, ...] = (
         "states", "the paper's Fig. (a)-(d): s, l, bike speed with Delta v, input u", _states
     ),
     FigureSpec("passive", "optimal pumping vs the three passive (u = 0) runs", _versus_passive),
-    FigureSpec("energy", "relative drift of K + U along the passive runs", _energy),
+    FigureSpec(
+        "energy", "relative drift of the energy balance (K + U, work) along the passive runs",
+        _energy,
+    ),
     FigureSpec(
         "track", "the track from above, the line coloured by speed, the rider; elevation", _track
     ),

@@ -80,10 +80,16 @@ def rideable_section(summary: dict, names: list[str]) -> str:
     )
 
 
+def _lossy(summary: dict) -> bool:
+    """True when the run's model has rolling resistance or air drag (layout.lossy's rule)."""
+    p = summary["settings"]["params"]
+    return bool(p["c_rr"] != 0 or p["CdA"] * p["rho"] != 0)
+
+
 def losses_sentence(summary: dict) -> str:
     """What rolling resistance and air drag took, or that the model has none."""
     p, lost = summary["settings"]["params"], summary["losses"]
-    if p["c_rr"] == 0 and p["CdA"] * p["rho"] == 0:
+    if not _lossy(summary):
         return "Without losses (the paper's model) nothing is lost to rolling or air."
     return (
         f"With c_rr = {p['c_rr']:g}, CdA = {p['CdA']:g} m^2 and rho = {p['rho']:g} kg/m^3, "
@@ -166,6 +172,15 @@ def _energy(summary: dict, names: list[str]) -> str:
     worst = max(e["max_relative"].values())
     runs = ", ".join(f"{k}: {v:.2e}" for k, v in e["max_relative"].items())
     h = summary["T"] / summary["settings"]["N"]
+    if _lossy(summary):
+        return (
+            "With the losses, K + U changes by the link's work less what rolling resistance and "
+            "air drag take, exactly for the exact dynamics; the residual of that balance along "
+            f"the passive runs ({e['duration_seconds']:g} s each, RK4, h = {h:g} s; the work by "
+            "the integrator's own stage quadrature) measures the integrator's error. Largest "
+            f"relative residual |E(t) - E(0) - W_link + W_loss| / E(0): **{worst:.2e}** "
+            f"({runs}).\n\n" + figure("energy", names)
+        )
     return (
         f"With u = 0 the link does no work, so K + U is a constant of the exact dynamics; "
         f"its drift along the passive runs ({e['duration_seconds']:g} s each, RK4, h = "
@@ -203,7 +218,7 @@ def render(summary: dict, figure_names: list[str]) -> str:
         _solver(summary),
         "## Is it rideable? Contact, grip and the rider's power",
         rideable_section(summary, figure_names),
-        "## Energy conservation",
+        "## Energy conservation" if not _lossy(summary) else "## Energy balance",
         _energy(summary, figure_names),
         *tail,
         "## The track",

@@ -123,6 +123,8 @@ def test_lossy_optimum_closes_its_energy_balance_and_reports_losses(tmp_path: Pa
     assert summary["losses"]["rolling_J"] > 0 and summary["losses"]["air_J"] > 0
     for run in summary["passive"].values():
         assert run["losses"]["rolling_J"] > 0
+    # the passive runs' energy check is the balance with the losses (K + U alone drops by 10s of %)
+    assert max(summary["passive_energy_drift"]["max_relative"].values()) < 1e-5
     said = report.losses_sentence(summary)
     assert f"rolling resistance took {summary['losses']['rolling_J']:.0f} J" in said
     settings = ocp.OcpSettings(T=2.0, params=Params(**loss_presets.PRESETS["asphalt"]))
@@ -133,6 +135,7 @@ def test_lossy_optimum_closes_its_energy_balance_and_reports_losses(tmp_path: Pa
     change = d.energy[-1] - d.energy[0]
     books = d.work_link[-1] - d.work_rolling[-1] - d.work_air[-1]
     assert abs(change - books) < 1e-6 * abs(change)
+    assert d.energy_residual[-1] == pytest.approx(change - books, abs=1e-9)
     # the losses cost distance: the lossless optimum over the same horizon gets further
     lossless = ocp.solve(ocp.OcpSettings(T=2.0))
     assert lossless.x[-1, 0] > result.x[-1, 0]
