@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 import casadi as ca
@@ -583,6 +583,8 @@ class OcpResult:
     lam_x: FloatArray | None = None  #: the solver's bound multipliers at the solution
     lam_g: FloatArray | None = None  #: the solver's constraint multipliers at the solution
     aux: FloatArray | None = None  #: the objective's auxiliary controls (N, n_a), if any
+    #: why this is IPOPT's solve although the default solver was fatrop (its status), or None
+    fallback_from: str | None = None
 
     @property
     def T(self) -> float:
@@ -651,6 +653,21 @@ def solve(
         guess = initial_guess(settings, nlp.backend)
     elif not isinstance(guess, Guess):
         guess = Guess(*guess)
+    result = _solve_from(nlp, guess)
+    chosen = "solver" in settings._given  # type: ignore[attr-defined]
+    if result.success or settings.solver != "fatrop" or chosen:
+        return result
+    # fatrop is the default where it is faster, but it stops on some problems IPOPT solves
+    # (e.g. two laps of the oval: return flag 4 after 46 iterations; IPOPT: 754 iterations)
+    if progress:
+        progress(f"pumptrack: fatrop stopped ({result.status}); IPOPT from the same guess ...")
+    again = solve(settings.with_(solver="ipopt"), nlp.backend, guess, progress)
+    return replace(again, fallback_from=f"fatrop: {result.status}, {result.iterations} iterations")
+
+
+def _solve_from(nlp: Nlp, guess: Guess) -> OcpResult:
+    """One call of the NLP's solver from the guess."""
+    settings = nlp.settings
     lbx, ubx, lbg, ubg = nlp.solver_bounds()
     w0 = np.clip(nlp.pack(guess), lbx, ubx)
     duals = {}

@@ -96,6 +96,7 @@ def summarize(result: OcpResult, runs: list[PassiveRun], evaluation: Evaluation)
         **derived.summary(evaluation.optimum, result.x[:, 0], track),
         "objective": result.objective,
         "solver": s.solver,
+        "solver_fallback_from": result.fallback_from,
         "ipopt_status": result.status,
         "ipopt_success": result.success,
         "ipopt_iterations": result.iterations,

@@ -394,8 +394,8 @@ def run(opts: dict, settings: OcpSettings) -> int:
         return EXIT_NO_STEADY_LAP
     if not result.success:
         print(
-            f"error: {SOLVER_NAMES[settings.solver]} did not succeed ({result.status}); the files "
-            "hold the last iterate and are not a result",
+            f"error: {SOLVER_NAMES[result.settings.solver]} did not succeed ({result.status}); "
+            "the files hold the last iterate and are not a result",
             file=sys.stderr,
         )
         return 1
@@ -427,7 +427,11 @@ def _solve(
         f"solving the {settings.objective} problem with {solver}"
     )
     guess = guess if guess is not None else initial_guess(settings, nlp.backend)
-    return solve(settings, guess=guess, nlp=nlp), None
+    result = solve(settings, guess=guess, nlp=nlp, progress=None if opts["quiet"] else say)
+    if result.fallback_from:
+        print(f"pumptrack: fatrop did not succeed ({result.fallback_from}); the result is "
+              "IPOPT's, from the same guess (--solver chooses)", file=sys.stderr)  # fmt: skip
+    return result, None
 
 
 def _views(out: Path, opts: dict, result: OcpResult, evaluation: derived.Evaluation, say):

@@ -279,3 +279,23 @@ def test_fatrop_keeps_the_path_limits_of_the_paper_problem() -> None:
     assert runs["fatrop"].max_path_violation == 0.0  # against the bounds as given
     # the grip limit makes fatrop's steps blow up: the default is IPOPT there
     assert OcpSettings(objective="min-time", grip=0.5).solver == "ipopt"
+
+
+def test_a_default_fatrop_that_stops_hands_over_to_ipopt(monkeypatch) -> None:
+    """fatrop is the default of min-time where it is faster; where it stops, IPOPT solves the
+    same problem from the same guess, and the result says so. A chosen fatrop is kept."""
+    original = ocp._solver_options
+
+    def stopping(settings, expand, warm_start, extra):
+        opts = original(settings, expand, warm_start, extra)
+        if settings.solver == "fatrop":
+            opts["fatrop"]["max_iter"] = 2
+        return opts
+
+    monkeypatch.setattr(ocp, "_solver_options", stopping)
+    result = ocp.solve(ocp.OcpSettings(objective="min-time"))
+    assert result.success and result.settings.solver == "ipopt"
+    assert result.fallback_from is not None and result.fallback_from.startswith("fatrop: ")
+    assert result.T == pytest.approx(4.195440608, rel=1e-8)
+    chosen = ocp.solve(ocp.OcpSettings(objective="min-time", solver="fatrop"))
+    assert not chosen.success and chosen.fallback_from is None
