@@ -282,6 +282,14 @@ def test_evaluate_agrees_with_the_sympy_value(text: str) -> None:
     assert evaluate(text, VALUES, WHERE) == pytest.approx(float(exact), rel=1e-14, abs=1e-14)
 
 
+@pytest.mark.parametrize(
+    "text", ["pi/3", "22/3.6", "exp(1)/7", "sqrt(2)*pi", "atan2(1, 3) - log(10)", "0.1 + 0.2"]
+)
+def test_evaluate_rounds_once_as_sympy_does(text: str) -> None:
+    """Not math.pi / 3 (one unit in the last place below): the double nearest the value."""
+    assert evaluate(text, {}, WHERE) == float(parse(text, {}, WHERE))
+
+
 @pytest.mark.parametrize(("text", "token"), HOSTILE)
 def test_evaluate_refuses_what_parse_refuses(text: str, token: str) -> None:
     with pytest.raises(ExpressionError) as info:

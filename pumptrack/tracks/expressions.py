@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import ast
 import bisect
-import math
 import operator
 import re
 import warnings
@@ -29,6 +28,8 @@ from decimal import Decimal
 from fractions import Fraction
 from functools import cache
 from typing import TYPE_CHECKING, Any
+
+import mpmath
 
 if TYPE_CHECKING:
     import sympy as sp
@@ -48,6 +49,9 @@ MAX_EXPONENT = 64
 MAX_NUMBER_BITS = 512
 #: Largest magnitude of a constant sub-expression (keeps every constant a finite double).
 MAX_VALUE = 1e300
+#: Decimal digits :func:`evaluate` computes with before rounding to a double (17 would do for
+#: one operation; the margin covers a chain of them).
+EVALUATE_DIGITS = 40
 
 
 class ExpressionError(ValueError):
@@ -132,10 +136,12 @@ def parse(text: str, names: Mapping[str, sp.Expr], where: str) -> sp.Expr:
 
 
 def evaluate(text: str, values: Mapping[str, float], where: str) -> float:
-    """The value of one expression in the given numbers, computed in floats; checked as
-    :func:`parse` checks (a constant that is not a finite real number is refused)."""
+    """The value of one expression in the given numbers, as a float; checked as :func:`parse`
+    checks (a constant that is not a finite real number is refused). Computed by mpmath (the
+    package SymPy computes with; 0.02 s to import, SymPy 0.3 s) and rounded once."""
     source, tree = _checked_tree(text, where)
-    return _FloatBuilder(source, values).build(tree.body)
+    with mpmath.workdps(EVALUATE_DIGITS):
+        return float(_NumberBuilder(source, values).build(tree.body))
 
 
 def _checked_tree(text: str, where: str) -> tuple[_Source, ast.Expression]:
@@ -498,49 +504,49 @@ class _SympyBuilder(_Builder):
         return float(approx)
 
 
-def _atan2(y: float, x: float) -> float:
-    """atan2, undefined at the origin (as in SymPy; ``math.atan2(0, 0)`` is 0)."""
+def _atan2(y: Any, x: Any) -> Any:
+    """atan2, undefined at the origin (as in SymPy; mpmath's and math's give 0)."""
     if y == 0 and x == 0:
         raise ZeroDivisionError("atan2(0, 0)")
-    return math.atan2(y, x)
+    return mpmath.atan2(y, x)
 
 
-class _FloatBuilder(_Builder):
-    """Values are floats; every one must be a finite real of magnitude <= MAX_VALUE."""
+class _NumberBuilder(_Builder):
+    """Values are mpmath reals at EVALUATE_DIGITS digits, rounded to a float once at the end
+    (so ``pi/3`` is the double nearest to pi/3, as SymPy's value is, not math.pi/3, one unit in
+    the last place off); every one must be a finite real of magnitude <= MAX_VALUE."""
 
-    def _literal(self, value: int | Fraction) -> float:
-        return float(value)
+    def _literal(self, value: int | Fraction) -> Any:
+        if isinstance(value, int):
+            return mpmath.mpf(value)
+        return mpmath.mpf(value.numerator) / value.denominator
 
-    def _given(self, name: str, value: Any) -> float:
+    def _given(self, name: str, value: Any) -> Any:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise TypeError(f"values[{name!r}] must be a number, not {value!r}")
-        return float(value)
+        return mpmath.mpf(value)
 
-    def _constant(self, name: str) -> float:
-        return math.pi if name == "pi" else math.e
+    def _constant(self, name: str) -> Any:
+        return +mpmath.pi if name == "pi" else +mpmath.e
 
-    def _function(self, name: str) -> Callable[..., float]:
-        return _atan2 if name == "atan2" else getattr(math, name)
+    def _function(self, name: str) -> Callable[..., Any]:
+        return _atan2 if name == "atan2" else getattr(mpmath, name)
 
-    def _apply(self, node: ast.AST, function: Callable[..., Any], *args: Any) -> float:
+    def _apply(self, node: ast.AST, function: Callable[..., Any], *args: Any) -> Any:
         try:
             value = function(*args)
-        except OverflowError:
-            raise self._too_large(node) from None
         except ZeroDivisionError:
             raise self._refuse(
                 node, f"undefined or infinite value {_quote(self.source.segment(node))}"
             ) from None
-        except ValueError:  # outside a function's real domain, e.g. sqrt(-1), log(0)
-            raise self._not_real(node) from None
-        if isinstance(value, complex):  # a negative number to a fractional power
+        if isinstance(value, mpmath.mpc):  # sqrt(-1), asin(2), (-8)**(1/3), log(-1)
             raise self._not_real(node)
-        return float(value)
-
-    def _exponent(self, node: ast.AST, value: float) -> float:
         return value
 
-    def _checked(self, node: ast.AST, value: float) -> float:
-        if not math.isfinite(value) or abs(value) > MAX_VALUE:
+    def _exponent(self, node: ast.AST, value: Any) -> float:
+        return float(value)
+
+    def _checked(self, node: ast.AST, value: Any) -> Any:
+        if not mpmath.isfinite(value) or abs(value) > MAX_VALUE:
             raise self._too_large(node)
         return value
