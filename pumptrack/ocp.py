@@ -178,8 +178,10 @@ class OcpSettings:
             raise ValueError(f"hessian must be one of {HESSIAN_MODES}, got {self.hessian!r}")
         if not (isinstance(self.max_iter, int) and self.max_iter > 0):
             raise ValueError(f"max_iter must be a positive integer, got {self.max_iter!r}")
-        if self.objective == "periodic" and self.min_normal_force is None:
-            object.__setattr__(self, "min_normal_force", 0.0)  # the bike stays on the ground
+        implied = self.objective == "periodic" and self.min_normal_force is None
+        if implied:  # the bike stays on the ground; with_() drops it with the objective
+            object.__setattr__(self, "min_normal_force", 0.0)
+        object.__setattr__(self, "_implied", frozenset({"min_normal_force"} if implied else ()))
         limits = self.limits  # validates them
         for name in ("min_normal_force", "grip", "max_power"):
             object.__setattr__(self, name, getattr(limits, name))
@@ -305,7 +307,8 @@ class OcpSettings:
         kept = {
             f.name: getattr(self, f.name)
             for f in fields(self)
-            if f.name not in (*TRACK_DEFAULTED, *DERIVED) or f.name in self._given  # type: ignore[attr-defined]
+            if (f.name not in (*TRACK_DEFAULTED, *DERIVED) or f.name in self._given)  # type: ignore[attr-defined]
+            and f.name not in self._implied  # type: ignore[attr-defined]
         }
         return OcpSettings(**{**kept, **changes})
 

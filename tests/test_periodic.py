@@ -237,3 +237,13 @@ def test_the_largest_loss_scale_is_bracketed(monkeypatch) -> None:
     assert 1.0 not in tried  # stalled below it: the bracket is the answer, no full solve
     assert len(outcome.info["continuation"]) == len(tried)
     assert "the largest loss scale that holds one is" in steady.answer(outcome.info)
+
+
+def test_the_implied_ground_floor_goes_with_the_objective() -> None:
+    """Periodic implies N >= 0; switching the objective away drops it, a given floor stays."""
+    lap = _settings(lap_time=LAP_TIME)
+    assert lap.min_normal_force == 0.0
+    assert lap.with_(objective="min-time", lap_time=None).min_normal_force is None
+    assert lap.with_(lap_time=7.0).min_normal_force == 0.0
+    floor = _settings(lap_time=LAP_TIME, min_normal_force=100.0)
+    assert floor.with_(objective="min-time", lap_time=None).min_normal_force == 100.0
