@@ -346,7 +346,7 @@ def _pair(value, name: str) -> tuple[float, float]:
     return pair
 
 
-class _Progress(ca.Callback):
+class Progress(ca.Callback):
     """IPOPT iteration callback: one line per iteration (objective, largest defect)."""
 
     def __init__(self, nx: int, ng: int, report: Callable[[str], None]) -> None:
@@ -406,7 +406,7 @@ class Nlp:
     #: what each row of g is: shooting.DEFECT, PATH or END (continuity, path constraint, end)
     row_kinds: IntArray
     #: the progress callback; held here because CasADi keeps only a weak reference to it
-    callback: _Progress | None = None
+    callback: Progress | None = None
 
     def pack(self, guess: Guess) -> FloatArray:
         """Decision vector w of a guess, with what its objective adds."""
@@ -428,7 +428,7 @@ class Nlp:
         return x, u, float(p[0]) if p.size else self.settings.T
 
 
-def _solver_options(
+def nlpsol_options(
     settings: OcpSettings, expand: bool, warm_start: bool, extra: dict | None
 ) -> dict:
     """nlpsol options of the chosen solver; ``extra`` merged in (its solver entries too)."""
@@ -539,12 +539,12 @@ def build_nlp(
     g_all = ca.vertcat(*g)
     lbg_all, ubg_all = np.concatenate(lbg), np.concatenate(ubg)
     lbw, ubw = _bounds(settings, objective, st)
-    opts = _solver_options(settings, expand, warm_start, solver_options)
+    opts = nlpsol_options(settings, expand, warm_start, solver_options)
     if settings.solver == "fatrop":
         opts["equality"] = [bool(v) for v in lbg_all == ubg_all]
     callback = None
     if progress is not None and settings.solver == "ipopt":
-        callback = _Progress(st.w.shape[0], g_all.shape[0], progress)
+        callback = Progress(st.w.shape[0], g_all.shape[0], progress)
         opts["iteration_callback"] = callback
     nlp = {"x": st.w, "f": objective.cost(st), "g": g_all}
     solver = ca.nlpsol("pumptrack_ocp", settings.solver, nlp, opts)

@@ -14,6 +14,7 @@ import sys
 from pathlib import Path
 
 from pumptrack import derived, plots, results
+from pumptrack.params import Params
 
 #: Decimals of the "ours" column (and of the difference).
 DIGITS = 4
@@ -81,9 +82,8 @@ def rideable_section(summary: dict, names: list[str]) -> str:
 
 
 def _lossy(summary: dict) -> bool:
-    """True when the run's model has rolling resistance or air drag (layout.lossy's rule)."""
-    p = summary["settings"]["params"]
-    return bool(p["c_rr"] != 0 or p["CdA"] * p["rho"] != 0)
+    """True when the run's model has rolling resistance or air drag."""
+    return Params(**summary["settings"]["params"]).has_losses
 
 
 def losses_sentence(summary: dict) -> str:

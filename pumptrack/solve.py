@@ -38,10 +38,9 @@ from pumptrack.ocp import (
     initial_guess,
     solve,
 )
-from pumptrack.scenarios import paper, roller_benchmark
+from pumptrack.scenarios import paper
+from pumptrack.scenarios.registry import SCENARIOS
 from pumptrack.view.animation import FORMATS as ANIMATION_FORMATS
-
-SCENARIOS = {roller_benchmark.NAME: roller_benchmark}
 
 
 def parser() -> argparse.ArgumentParser:

@@ -284,7 +284,7 @@ def test_fatrop_keeps_the_path_limits_of_the_paper_problem() -> None:
 def test_a_default_fatrop_that_stops_hands_over_to_ipopt(monkeypatch) -> None:
     """fatrop is the default of min-time where it is faster; where it stops, IPOPT solves the
     same problem from the same guess, and the result says so. A chosen fatrop is kept."""
-    original = ocp._solver_options
+    original = ocp.nlpsol_options
 
     def stopping(settings, expand, warm_start, extra):
         opts = original(settings, expand, warm_start, extra)
@@ -292,7 +292,7 @@ def test_a_default_fatrop_that_stops_hands_over_to_ipopt(monkeypatch) -> None:
             opts["fatrop"]["max_iter"] = 2
         return opts
 
-    monkeypatch.setattr(ocp, "_solver_options", stopping)
+    monkeypatch.setattr(ocp, "nlpsol_options", stopping)
     result = ocp.solve(ocp.OcpSettings(objective="min-time"))
     assert result.success and result.settings.solver == "ipopt"
     assert result.fallback_from is not None and result.fallback_from.startswith("fatrop: ")

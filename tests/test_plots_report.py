@@ -10,11 +10,15 @@ import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+import matplotlib as mpl
 import numpy as np
 import pytest
 from matplotlib import image
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.transforms import Bbox
 
-from pumptrack import plots, report, results, tracks
+from pumptrack import derived, passive, plots, report, results, tracks
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 MIN_PNG_BYTES = 10_000
@@ -162,44 +166,50 @@ def test_modules_refuse_a_folder_without_results(tmp_path: Path, capsys) -> None
     assert "summary.json" in capsys.readouterr().err
 
 
-def _texts(fig) -> list:
-    """The figure's titles, axis labels, tick labels and legends, as (name, window bbox)."""
+def _texts(fig: Figure) -> list[tuple[str, object, Bbox]]:
+    """The figure's titles, axis labels, shown tick labels and legends: (text, owner, window
+    bbox); a tick label's owner is its axis, the others' None."""
     renderer = fig.canvas.get_renderer()
-    boxes = []
+    boxes: list[tuple[str, object, Bbox]] = []
     for ax in fig.axes:
         (x0, x1), (y0, y1) = sorted(ax.get_xlim()), sorted(ax.get_ylim())
-        shown = [t for t in ax.get_xticklabels() if x0 <= t.get_position()[0] <= x1]
-        shown += [t for t in ax.get_yticklabels() if y0 <= t.get_position()[1] <= y1]
-        for text in (ax.title, ax.xaxis.label, ax.yaxis.label, *shown):
+        ticks = [(t, ax.xaxis) for t in ax.get_xticklabels() if x0 <= t.get_position()[0] <= x1]
+        ticks += [(t, ax.yaxis) for t in ax.get_yticklabels() if y0 <= t.get_position()[1] <= y1]
+        for text, owner in [(ax.title, None), (ax.xaxis.label, None), (ax.yaxis.label, None),
+                            *ticks]:  # fmt: skip
             if text.get_visible() and text.get_text():
-                boxes.append((text.get_text(), text.get_window_extent(renderer)))
+                boxes.append((text.get_text(), owner, text.get_window_extent(renderer)))
     for legend in fig.legends:
-        boxes.append(("figure legend", legend.get_window_extent(renderer)))
+        boxes.append(("figure legend", None, legend.get_window_extent(renderer)))
     return boxes
 
 
-@pytest.mark.parametrize("stem", STEMS)
-def test_figure_texts_fit_the_canvas_and_do_not_overlap(solved: Path, stem: str) -> None:
-    """The fixed layout (plots.frame) leaves room for every label, title and legend."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-
+@pytest.fixture(scope="module")
+def figure_data(solved: Path) -> plots.FigureData:
     result = results.load_result(solved)
-    from pumptrack import derived, passive
-
     runs = passive.runs_for(result)
-    data = plots.FigureData(result, runs, derived.evaluate_solution(result, runs))
-    (spec,) = [s for s in plots.figures_for(result.settings.track) if s.stem == stem]
-    import matplotlib as mpl
+    return plots.FigureData(result, runs, derived.evaluate_solution(result, runs))
 
+
+@pytest.mark.parametrize("stem", STEMS)
+def test_figure_texts_fit_the_canvas_and_do_not_overlap(
+    figure_data: plots.FigureData, stem: str
+) -> None:
+    """The fixed layout (plots.frame) leaves room for every label, title, tick label and
+    legend: each lies on the canvas and clashes with none (but its own axis's tick labels)."""
+    (spec,) = [s for s in plots.figures_for(figure_data.result.settings.track) if s.stem == stem]
     with mpl.rc_context(plots.STYLE):
-        fig = spec.draw(data)
+        fig = spec.draw(figure_data)
         FigureCanvasAgg(fig).draw()
         boxes = _texts(fig)
     canvas = fig.bbox
-    outside = [name for name, b in boxes if b.x0 < -1 or b.y0 < -1 or b.x1 > canvas.x1 + 1
+    outside = [text for text, _, b in boxes if b.x0 < -1 or b.y0 < -1 or b.x1 > canvas.x1 + 1
                or b.y1 > canvas.y1 + 1]  # fmt: skip
     assert not outside, outside
-    labels = [(n, b) for n, b in boxes if not n.lstrip("−-").replace(".", "").isdigit()]
-    clashes = [(a, b) for i, (a, ba) in enumerate(labels) for b, bb in labels[i + 1 :]
-               if ba.overlaps(bb)]  # fmt: skip
+    clashes = [
+        (a, b)
+        for i, (a, owner_a, box_a) in enumerate(boxes)
+        for b, owner_b, box_b in boxes[i + 1 :]
+        if not (owner_a is not None and owner_a is owner_b) and box_a.overlaps(box_b)
+    ]
     assert not clashes, clashes

@@ -37,9 +37,7 @@ from pumptrack.hybrid.simulator import (
     simulate,
     start_state,
 )
-from pumptrack.scenarios import roller_benchmark
-
-SCENARIOS = {roller_benchmark.NAME: roller_benchmark}
+from pumptrack.scenarios.registry import SCENARIOS
 
 
 def parser() -> argparse.ArgumentParser:

@@ -32,7 +32,7 @@ from pumptrack import layout, objectives, path_constraints
 from pumptrack.arrays import FloatArray
 from pumptrack.hybrid.ocp_functions import PhaseFunctions
 from pumptrack.hybrid.simulator import FLIGHT, GROUND
-from pumptrack.ocp import OcpSettings, _Progress, _solver_options
+from pumptrack.ocp import OcpSettings, Progress, nlpsol_options
 from pumptrack.path_constraints import PathLimits
 
 #: The kinds of constraint rows.
@@ -40,6 +40,11 @@ DEFECT, GROUND_N, FLIGHT_GAP, JUNCTION, LIFT_OFF_N = range(5)
 #: Fewest shooting intervals of a phase.
 MIN_PHASE_INTERVALS = 8
 GROUND_IN_FLIGHT = list(layout.GROUND_IN_FLIGHT)
+
+
+def state_size(mode: str) -> int:
+    """States of a phase: (s, s', l, l') on the ground, (s, s', gap, gap', l, l') in flight."""
+    return layout.N_STATE if mode == GROUND else layout.N_FLIGHT
 
 
 @dataclass(frozen=True)
@@ -95,30 +100,28 @@ class JumpNlp:
     plan: PhasePlan
     settings: OcpSettings
     build_seconds: float
-    callback: _Progress | None = None
-
-    def _sizes(self) -> list[tuple[int, int]]:
-        nx = {GROUND: layout.N_STATE, FLIGHT: layout.N_FLIGHT}
-        return [(nx[m], n) for m, n in zip(self.plan.modes, self.plan.intervals, strict=True)]
-
-    def pack(self, phases: list[PhaseValues]) -> FloatArray:
-        """w from the phases' values (:class:`PhaseValues`, the plan's sizes)."""
-        parts: list[FloatArray] = []
-        for ph in phases:
-            parts += [np.asarray(ph.x, float).ravel(), np.asarray(ph.u, float), np.array([ph.T])]
-        return np.concatenate(parts)
+    callback: Progress | None = None
 
     def unpack(self, w: FloatArray) -> list[PhaseValues]:
         """The phases of a decision vector."""
         out, k = [], 0
         w = np.asarray(w, float).ravel()
-        for mode, (nx, n) in zip(self.plan.modes, self._sizes(), strict=True):
+        for mode, n in zip(self.plan.modes, self.plan.intervals, strict=True):
+            nx = state_size(mode)
             x = w[k : k + nx * (n + 1)].reshape(n + 1, nx)
             k += nx * (n + 1)
             u, T = w[k : k + n], float(w[k + n])
             k += n + 1
             out.append(PhaseValues(mode, x, u, T))
         return out
+
+
+def pack(phases: list[PhaseValues]) -> FloatArray:
+    """The decision vector of phases: per phase its states node by node, its inputs, its T."""
+    parts: list[FloatArray] = []
+    for ph in phases:
+        parts += [np.asarray(ph.x, float).ravel(), np.asarray(ph.u, float), np.array([ph.T])]
+    return np.concatenate(parts)
 
 
 def _phase_rows(fns: PhaseFunctions, ph: _Symbols) -> list[tuple[ca.MX, float, float, int]]:
@@ -150,13 +153,13 @@ def _junction_rows(
     return [(b.X[:, 0] - fns.landing(end, u_end), 0.0, 0.0, JUNCTION)]
 
 
-def _bounds(settings: OcpSettings, plan: PhasePlan, nlp_pack: Callable) -> tuple:
+def _bounds(settings: OcpSettings, plan: PhasePlan) -> tuple[FloatArray, FloatArray]:
     """lbw, ubw: l and u bounds, x0, gap >= 0 in flight (0 at lift-off and at landing,
     gap' <= 0 at landing), the target at the end, h_k >= MIN_STEP."""
     lo, hi = [], []
     last = len(plan.modes) - 1
     for k, (mode, n) in enumerate(zip(plan.modes, plan.intervals, strict=True)):
-        nx = layout.N_STATE if mode == GROUND else layout.N_FLIGHT
+        nx = state_size(mode)
         il = layout.STATE_L if mode == GROUND else layout.FLIGHT_STATE.index("l")
         xl, xu = np.full((n + 1, nx), -np.inf), np.full((n + 1, nx), np.inf)
         xl[:, il], xu[:, il] = settings.l_bounds
@@ -173,7 +176,7 @@ def _bounds(settings: OcpSettings, plan: PhasePlan, nlp_pack: Callable) -> tuple
         t_min = objectives.MIN_STEP * n
         lo.append(PhaseValues(mode, xl, np.full(n, settings.u_bounds[0]), t_min))
         hi.append(PhaseValues(mode, xu, np.full(n, settings.u_bounds[1]), np.inf))
-    return nlp_pack(lo), nlp_pack(hi)
+    return pack(lo), pack(hi)
 
 
 def build(
@@ -188,9 +191,8 @@ def build(
     start = time.perf_counter()
     phases = []
     for k, (mode, n) in enumerate(zip(plan.modes, plan.intervals, strict=True)):
-        nx = layout.N_STATE if mode == GROUND else layout.N_FLIGHT
-        phases.append(_Symbols(mode, ca.MX.sym(f"X{k}", nx, n + 1), ca.MX.sym(f"U{k}", 1, n),
-                               ca.MX.sym(f"T{k}")))  # fmt: skip
+        X = ca.MX.sym(f"X{k}", state_size(mode), n + 1)
+        phases.append(_Symbols(mode, X, ca.MX.sym(f"U{k}", 1, n), ca.MX.sym(f"T{k}")))
     # w per phase: the states node by node (x_0, x_1, ...), the inputs, T
     parts = []
     for ph in phases:
@@ -208,15 +210,14 @@ def build(
     cost = ca.MX(0)
     for ph in phases:
         cost += ph.T + settings.u_weight * ph.T / ph.U.shape[1] * ca.sumsqr(ph.U)
-    opts = _solver_options(settings.with_(solver="ipopt"), False, False,
+    opts = nlpsol_options(settings.with_(solver="ipopt"), False, False,
                            {"ipopt": options} if options else None)  # fmt: skip
     callback = None
     if progress is not None:
-        callback = _Progress(w.shape[0], g.shape[0], progress)
+        callback = Progress(w.shape[0], g.shape[0], progress)
         opts["iteration_callback"] = callback
     solver = ca.nlpsol("pumptrack_jumps", "ipopt", {"x": w, "f": cost, "g": g}, opts)
-    shell = JumpNlp(solver, np.zeros(0), np.zeros(0), lbg, ubg, kinds, plan, settings, 0.0)
-    lbw, ubw = _bounds(settings, plan, shell.pack)
+    lbw, ubw = _bounds(settings, plan)
     return JumpNlp(solver, lbw, ubw, lbg, ubg, kinds, plan, settings,
                    time.perf_counter() - start, callback)  # fmt: skip
 
@@ -250,7 +251,7 @@ class JumpResult:
 
 def solve(nlp: JumpNlp, guess: list[PhaseValues]) -> JumpResult:
     """Solve from ``guess`` (clipped into the bounds)."""
-    w0 = np.clip(nlp.pack(guess), nlp.lbw, nlp.ubw)
+    w0 = np.clip(pack(guess), nlp.lbw, nlp.ubw)
     if nlp.callback is not None:
         nlp.callback.restart()
     start = time.perf_counter()
