@@ -17,6 +17,7 @@
 #include <string.h>
 
 #include "casadi_blocks.h"
+#include "horizon_memo.h"
 #include "pumptrack_api.h"
 #include "pumptrack_layout.h"
 
@@ -156,6 +157,30 @@ int pt_set_horizon(long n)
 
 /* ------------------------------------------------------------------ evaluation */
 
+/* The point of a horizon call: its differentiated inputs and c. */
+static pt_point point_of(int kind, const casadi_real **arg)
+{
+    const pt_signature *s = SIG[kind];
+    pt_point p = {.n_parts = s->n, .c = arg[s->n], .nc = NC};
+    for (int g = 0; g < s->n; ++g) p.part[g] = arg[g], p.size[g] = s->size[g];
+    return p;
+}
+
+/* RK4 step k of the point to `order` into y, J, H. */
+static void step(int kind, int order, long k, const casadi_real **arg, double *y, double *J,
+                 double *H)
+{
+    const casadi_real *c = arg[SIG[kind]->n];
+    const double *x = arg[0] + NX * k, u = arg[1] ? arg[1][k] : 0.0;
+    const int id = (int)c[PT_C_GEOMETRY];
+    if (kind == FIXED) pt_rk4_step(order, x, u, id, c, c[PT_C_H], y, J, H);
+    else pt_rk4_step_dt(order, x, u, id, c, arg[2] ? arg[2][k] : 0.0, y, J, H);
+}
+
+/* One level at a point: F the values, JAC and ADJ1 the first derivatives, JAC_ADJ1 the
+ * second. The steps come from the memo when an earlier level at this iterate computed them to
+ * the same order (the constraint Jacobian's function evaluates F before JAC, the Lagrangian
+ * Hessian's ADJ1 before JAC_ADJ1). */
 static int eval(int kind, int level, const casadi_real **arg, casadi_real **res)
 {
     const pt_signature *s = SIG[kind];
@@ -163,17 +188,21 @@ static int eval(int kind, int level, const casadi_real **arg, casadi_real **res)
     const casadi_real *c = arg[m];
     if (!arg[0] || !c) return 1;
     const long n = (long)c[PT_C_N];
-    const int id = (int)c[PT_C_GEOMETRY];
     if (n <= 0) return 1;
     const int order = level == F_LEVEL ? 0 : level == JAC_ADJ1 ? 2 : 1;
-    double y[NX], J[NX * ND], H[NX * ND * ND];
+    const pt_point point = point_of(kind, arg);
+    pt_steps *memo = pt_memo_at(kind, n, &point);
+    const int held = memo && memo->has[order];
+    double y1[NX], J1[NX * ND], H1[NX * ND * ND]; /* one step outside the memo */
     for (long k = 0; k < n; ++k) {
-        const double *x = arg[0] + NX * k, u = arg[1] ? arg[1][k] : 0.0;
+        double *y = memo && order == 0 ? memo->y + NX * k : y1;
+        double *J = !memo || order == 0 ? J1
+                    : (order == 1 ? memo->J1 : memo->J2) + NX * ND * k;
+        double *H = memo && order == 2 ? memo->H + NX * ND * ND * k : H1;
+        if (!held) step(kind, order, k, arg, y, J, H);
         const double *lam = (level >= ADJ1 && arg[m + 2]) ? arg[m + 2] + NX * k : 0;
-        if (kind == FIXED) pt_rk4_step(order, x, u, id, c, c[PT_C_H], y, J, H);
-        else pt_rk4_step_dt(order, x, u, id, c, arg[2] ? arg[2][k] : 0.0, y, J, H);
         if (level == F_LEVEL) {
-            if (res[0]) memcpy(res[0] + NX * k, y, sizeof y);
+            if (res[0]) memcpy(res[0] + NX * k, y, NX * sizeof(double));
         } else if (level == JAC) {
             pt_write_jac(s, NX, k, J, res);
         } else if (level == ADJ1) {
@@ -182,6 +211,7 @@ static int eval(int kind, int level, const casadi_real **arg, casadi_real **res)
             pt_write_jac_adj1(s, NX, k, J, H, lam, res);
         }
     }
+    if (memo) memo->has[order] = 1;
     return 0;
 }
 

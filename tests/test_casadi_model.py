@@ -223,6 +223,55 @@ def test_free_step_derivatives_match_casadi_ad(label: str, n: int) -> None:
 
 
 @needs_native
+def test_horizon_levels_return_the_same_bits_whatever_ran_before() -> None:
+    """The horizon external remembers its last point (csrc/horizon_memo.c): each level (values,
+    Jacobian, Lagrangian Hessian) returns the bits it returns from scratch, whichever levels ran
+    before it and at which points, and points one part in 1e9 apart in X, U or H each get their
+    own numbers, not the memo's."""
+    params, track = _case("oval")
+    n = 5
+    fn = model_functions(params, 0.01, "native", track).horizon_dt(n)
+    X, U, H, lam = (
+        ca.MX.sym(name, rows, n) for name, rows in (("X", 4), ("U", 1), ("H", 1), ("l", 4))
+    )
+    y = fn(X, U, H)
+    w = ca.vertcat(ca.vec(X), ca.vec(U), ca.vec(H))
+    levels = [
+        ca.Function("values", [X, U, H, lam], [y]),
+        ca.Function("jacobian", [X, U, H, lam], [ca.jacobian(y, w)]),
+        ca.Function("hessian", [X, U, H, lam], [ca.hessian(ca.dot(lam, y), w)[0]]),
+    ]
+    rng = np.random.default_rng(3)
+    base = [
+        _states(rng, track, (n,)).T,
+        rng.uniform(-10, 30, (1, n)),
+        rng.uniform(0.005, 0.02, (1, n)),
+    ]
+    lam_v = rng.normal(size=(4, n))
+    points = [base]
+    for part in range(3):  # one entry of X, U, H moved by one part in 1e9
+        moved = [a.copy() for a in base]
+        moved[part].flat[2] *= 1 + 1e-9
+        points.append(moved)
+    far = [base[0] + 0.1, base[1] + 1.0, base[2] * 1.5]
+
+    def run(level: int, point: list) -> np.ndarray:
+        return np.array(levels[level](*point, lam_v))
+
+    fresh = {}
+    for level in range(3):
+        for i, point in enumerate(points):
+            for other in range(3):
+                run(other, far)  # the memo now holds another point at every order
+            fresh[level, i] = run(level, point)
+    for i in range(1, len(points)):
+        assert not np.array_equal(fresh[0, i], fresh[0, 0])
+        assert not np.array_equal(fresh[2, i], fresh[2, 0])
+    for level, i in rng.integers(0, [3, len(points)], size=(60, 2)):
+        assert np.array_equal(run(level, points[i]), fresh[level, i]), (level, i)
+
+
+@needs_native
 def test_free_step_derivatives_in_dt_match_finite_differences() -> None:
     """d/dt and d2/dt2 of the native step, and its mixed (x, dt) block, by central differences."""
     model = model_functions(track=tracks.load("oval"))
