@@ -87,11 +87,23 @@ TRACK_DEFAULT: Any = None
 #: default, like TRACK_DEFAULT, is None typed as the resolved value.
 DERIVED = ("target", "solver", "tol")
 DERIVED_DEFAULT: Any = None
-#: The solver's tolerance unless told. A free-time optimum's T is only as exact as the barrier
-#: parameter times the number of active bounds (hundreds of u bounds at a bang-bang optimum):
-#: at 1e-8 IPOPT and fatrop agreed on the rollers' minimum time to 3.5e-7 only, at 1e-10 to
-#: 1.4e-11 (7 more iterations on the paper's lap, none on the rollers).
-TOL = {"distance": 1e-8, "min-time": 1e-10, "laps": 1e-10, "periodic": 1e-10}
+#: The solver's tolerance unless told. A free-time optimum's T is only as exact as the last
+#: barrier parameter times the number of active bounds (hundreds of u bounds at a bang-bang
+#: optimum), and the solvers stop once that parameter is below the tolerance: at 1e-8 IPOPT
+#: and fatrop agreed on the rollers' minimum time to 3.5e-7 only. At 1e-10 fatrop's minimum
+#: times on the rollers, the oval and the paper's lap were 4.5e-9 s (from its default barrier
+#: start) to 3.7e-8 s (from FATROP_MU_INIT) above IPOPT's at 1e-12; min-time's 1e-11 brings them
+#: to 4.2e-10 - 6.9e-10 s above.
+TOL = {"distance": 1e-8, "min-time": 1e-11, "laps": 1e-10, "periodic": 1e-10}
+#: fatrop's first barrier parameter on min-time problems without a floor on N (its default,
+#: 0.1, otherwise). Against a cost T of a few seconds, 0.1 times the barrier of 2N bounds on l
+#: and u first pulls l and u to the middle of their bounds: on the oval T rose from 6.06 to
+#: 7.2 s in 45 iterations, and the iteration count went anywhere from 130 to 785 when the
+#: guess's T0 moved by 1e-9 relative. From 1e-2 it was 95 for all of those guesses (the
+#: paper's lap 41 -> 40, the rollers 42 -> 51). With the N >= 0 limit 0.1 is the faster
+#: (oval 221 -> 309, rollers 275 -> 353 iterations from 1e-2); on two laps of the paper's
+#: track 1e-2 ends 2.2e-7 s above the optimum, 0.1 3.4e-8 s, so laps keeps 0.1 too.
+FATROP_MU_INIT = 1e-2
 #: Most shooting intervals an OCP may have: measured, N = 10^4 takes about 260 MB (some 11 kB per
 #: interval with the passive comparison), so 2 x 10^5 stays within a few GB.
 MAX_INTERVALS = 200_000
@@ -453,6 +465,8 @@ def nlpsol_options(
             "constr_viol_tol": settings.constr_viol_tol,
             "max_iter": settings.max_iter,
         }
+        if settings.objective == "min-time" and settings.limits.normal_floor is None:
+            opts["fatrop"]["mu_init"] = FATROP_MU_INIT
         opts["structure_detection"] = "auto"
     for key, value in (extra or {}).items():
         opts[key] = {**opts[key], **value} if key == name else value
