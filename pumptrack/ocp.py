@@ -324,6 +324,11 @@ class OcpSettings:
         }
         return OcpSettings(**{**kept, **changes})
 
+    def given(self, name: str) -> bool:
+        """Whether a setting the track or the other settings resolve (TRACK_DEFAULTED, DERIVED)
+        was given rather than resolved."""
+        return name in self._given  # type: ignore[attr-defined]
+
     @property
     def N(self) -> int:
         """Number of shooting intervals: T / h (distance), or ``intervals`` (free time)."""
@@ -671,8 +676,7 @@ def solve(
     elif not isinstance(guess, Guess):
         guess = Guess(*guess)
     result = _solve_from(nlp, guess)
-    chosen = "solver" in settings._given  # type: ignore[attr-defined]
-    if result.success or settings.solver != "fatrop" or chosen:
+    if result.success or settings.solver != "fatrop" or settings.given("solver"):
         return result
     # fatrop is the default where it is faster, but it stops on some problems IPOPT solves
     # (e.g. two laps of the oval: return flag 4 after 46 iterations; IPOPT: 754 iterations)

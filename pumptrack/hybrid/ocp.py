@@ -42,6 +42,18 @@ MIN_PHASE_INTERVALS = 8
 GROUND_IN_FLIGHT = list(layout.GROUND_IN_FLIGHT)
 
 
+#: The tolerance of the jumps' IPOPT solves and of their ground-only comparisons, unless one is
+#: given. min-time's own (pumptrack.ocp.TOL, 1e-11) goes with fatrop's barrier start there;
+#: measured at 1e-11 here, the grazing start ends on a flight sequence its replay does not
+#: confirm (T = 1.144360 s) and the 7.5 mm hop (T = 1.091659 s at 1e-10) is not found.
+TOL = 1e-10
+
+
+def ipopt_settings(settings: OcpSettings) -> OcpSettings:
+    """The settings of a jumps solve: IPOPT, at TOL unless a tolerance was given."""
+    return settings.with_(solver="ipopt", tol=settings.tol if settings.given("tol") else TOL)
+
+
 def state_size(mode: str) -> int:
     """States of a phase: (s, s', l, l') on the ground, (s, s', gap, gap', l, l') in flight."""
     return layout.N_STATE if mode == GROUND else layout.N_FLIGHT
@@ -210,7 +222,7 @@ def build(
     cost = ca.MX(0)
     for ph in phases:
         cost += ph.T + settings.u_weight * ph.T / ph.U.shape[1] * ca.sumsqr(ph.U)
-    opts = nlpsol_options(settings.with_(solver="ipopt"), False, False,
+    opts = nlpsol_options(ipopt_settings(settings), False, False,
                            {"ipopt": options} if options else None)  # fmt: skip
     callback = None
     if progress is not None:
