@@ -87,23 +87,25 @@ TRACK_DEFAULT: Any = None
 #: default, like TRACK_DEFAULT, is None typed as the resolved value.
 DERIVED = ("target", "solver", "tol")
 DERIVED_DEFAULT: Any = None
-#: The solver's tolerance unless told. A free-time optimum's T is only as exact as the last
-#: barrier parameter times the number of active bounds (hundreds of u bounds at a bang-bang
-#: optimum), and the solvers stop once that parameter is below the tolerance: at 1e-8 IPOPT
-#: and fatrop agreed on the rollers' minimum time to 3.5e-7 only. At 1e-10 fatrop's minimum
-#: times on the rollers, the oval and the paper's lap were 4.5e-9 s (from its default barrier
-#: start) to 3.7e-8 s (from FATROP_MU_INIT) above IPOPT's at 1e-12; min-time's 1e-11 brings them
-#: to 4.2e-10 - 6.9e-10 s above.
-TOL = {"distance": 1e-8, "min-time": 1e-11, "laps": 1e-10, "periodic": 1e-10}
-#: fatrop's first barrier parameter on min-time problems without a floor on N (its default,
-#: 0.1, otherwise). Against a cost T of a few seconds, 0.1 times the barrier of 2N bounds on l
-#: and u first pulls l and u to the middle of their bounds: on the oval T rose from 6.06 to
-#: 7.2 s in 45 iterations, and the iteration count went anywhere from 130 to 785 when the
-#: guess's T0 moved by 1e-9 relative. From 1e-2 it was 95 for all of those guesses (the
-#: paper's lap 41 -> 40, the rollers 42 -> 51). With the N >= 0 limit 0.1 is the faster
-#: (oval 221 -> 309, rollers 275 -> 353 iterations from 1e-2); on two laps of the paper's
-#: track 1e-2 ends 2.2e-7 s above the optimum, 0.1 3.4e-8 s, so laps keeps 0.1 too.
-FATROP_MU_INIT = 1e-2
+#: The solver's tolerance unless told (min-time without a floor on N: FAST_START). A free-time
+#: optimum's T is only as exact as the last barrier parameter times the number of active bounds
+#: (hundreds of u bounds at a bang-bang optimum), and the solvers stop once that parameter is
+#: below the tolerance: at 1e-8 IPOPT and fatrop agreed on the rollers' minimum time to 3.5e-7
+#: only; at 1e-10 fatrop's minimum times on the rollers, the oval and the paper's lap were
+#: 4.5e-9 s above IPOPT's at 1e-12.
+TOL = {"distance": 1e-8, "min-time": 1e-10, "laps": 1e-10, "periodic": 1e-10}
+#: min-time without a floor on N: fatrop's first barrier parameter (its default: 0.1) and the
+#: tolerance that goes with it. Against a cost T of a few seconds, 0.1 times the barrier of 2N
+#: bounds on l and u first pulls l and u to the middle of their bounds: on the oval T rose from
+#: 6.06 to 7.2 s in 45 iterations, and the iteration count went anywhere from 130 to 684
+#: (median 284) over eight guesses whose T0 moved by 1e-9 relative. From 1e-2 it was 95 for all
+#: of them (the paper's lap 41 -> 39, the rollers 42 -> 51). From 1e-2 the last barrier
+#: parameter above 1e-10 is 7.6e-11, and the rollers stopped 3.7e-8 s long: at 1e-11 the three
+#: are 4.2e-10 to 6.9e-10 s above IPOPT's at 1e-12. With N >= 0 the default start is the faster
+#: (oval 221 -> 320, rollers 275 -> 351 iterations from 1e-2, medians of three guesses) and
+#: fatrop does not reach 1e-11 on the oval; on two laps of the paper's track 1e-2 ends 2.2e-7 s
+#: above the optimum, 0.1 3.4e-8 s: those keep fatrop's default and TOL.
+FAST_START = {"mu_init": 1e-2, "tol": 1e-11}
 #: Most shooting intervals an OCP may have: measured, N = 10^4 takes about 260 MB (some 11 kB per
 #: interval with the passive comparison), so 2 x 10^5 stays within a few GB.
 MAX_INTERVALS = 200_000
@@ -129,7 +131,8 @@ class OcpSettings:
     track: Track = field(default_factory=default)
     hessian: str = "exact"  #: "exact" or "limited-memory"
     max_iter: int = 3000
-    tol: float = DERIVED_DEFAULT  #: the solver's overall tolerance; None: TOL of the objective
+    #: the solver's overall tolerance; None: TOL of the objective (FAST_START's, fast_start)
+    tol: float = DERIVED_DEFAULT
     constr_viol_tol: float = 1e-10  #: the solver's tolerance on the continuity defects
     #: path constraints at every RK4 stage (None: off): N >= min_normal_force [N],
     #: sqrt(S^2 + T^2) <= grip N, P_link <= max_power [W]
@@ -197,7 +200,9 @@ class OcpSettings:
         limits = self.limits  # validates them
         for name in ("min_normal_force", "grip", "max_power"):
             object.__setattr__(self, name, getattr(limits, name))
-        tol = TOL[self.objective] if self.tol is None else self.tol
+        tol = self.tol
+        if tol is None:
+            tol = FAST_START["tol"] if self.fast_start else TOL[self.objective]
         if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
             raise ValueError(f"tol must be positive, got {tol!r}")
         object.__setattr__(self, "tol", float(tol))
@@ -335,6 +340,12 @@ class OcpSettings:
         return self._N  # type: ignore[attr-defined]
 
     @property
+    def fast_start(self) -> bool:
+        """True for min-time without a floor on N, whose default solver settings are
+        FAST_START."""
+        return self.objective == "min-time" and self.limits.normal_floor is None
+
+    @property
     def free_time(self) -> bool:
         """True when T is a variable (min-time, laps, periodic)."""
         return self.objective in objectives.FREE_TIME
@@ -470,8 +481,8 @@ def nlpsol_options(
             "constr_viol_tol": settings.constr_viol_tol,
             "max_iter": settings.max_iter,
         }
-        if settings.objective == "min-time" and settings.limits.normal_floor is None:
-            opts["fatrop"]["mu_init"] = FATROP_MU_INIT
+        if settings.fast_start:
+            opts["fatrop"]["mu_init"] = FAST_START["mu_init"]
         opts["structure_detection"] = "auto"
     for key, value in (extra or {}).items():
         opts[key] = {**opts[key], **value} if key == name else value

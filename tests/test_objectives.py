@@ -191,9 +191,15 @@ def test_default_n_and_solver_follow_the_objective() -> None:
     assert OcpSettings(objective="laps", laps=3).N == 3 * objectives.DEFAULT_N
     assert OcpSettings().N == 500 and OcpSettings().solver == "ipopt"
     s = OcpSettings(objective="min-time")
-    assert s.solver == ocp.DEFAULT_SOLVER["min-time"] and s.tol == ocp.TOL["min-time"]
+    assert s.solver == ocp.DEFAULT_SOLVER["min-time"] and s.tol == ocp.FAST_START["tol"]
+    held = s.with_(min_normal_force=0.0)  # a floor on N: fatrop's default start, TOL
+    assert s.fast_start and not held.fast_start and held.tol == ocp.TOL["min-time"]
+    opts = [ocp.nlpsol_options(x, False, False, None)["fatrop"] for x in (s, held)]
+    assert opts[0]["mu_init"] == ocp.FAST_START["mu_init"] and "mu_init" not in opts[1]
+    assert OcpSettings(objective="min-time", tol=1e-9).tol == 1e-9  # a tolerance given stays
     back = s.with_(objective="distance")  # derived settings are derived again
     assert back.N == 500 and back.target is None and back.solver == "ipopt"
+    assert back.tol == ocp.TOL["distance"]
 
 
 def test_command_line_min_time_writes_the_lap(tmp_path, capsys) -> None:
