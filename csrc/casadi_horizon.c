@@ -7,7 +7,8 @@
  * with jac_, adj1_ and jac_adj1_ levels (CasADi's naming and block conventions, as in
  * casadi_external.c): the constraint Jacobian and the Lagrangian Hessian of a multiple-shooting
  * NLP then cost one call each, with no per-interval work left to CasADi's virtual machine. All
- * derivative blocks are block diagonal (one block per interval).
+ * derivative blocks are block diagonal (one block per interval). Levels called at the point
+ * just evaluated read its steps from the memo of csrc/horizon_memo.c.
  *
  * Sparsity patterns depend on N, which CasADi reads before any evaluation: pt_set_horizon(N)
  * chooses the N that the next casadi.external() of these functions sees (pumptrack holds a
