@@ -88,7 +88,7 @@ class Objective:
         return None
 
     def path_rows(self, st: Stages, q: dict[str, ca.MX]) -> list[tuple[ca.MX, float, float]]:
-        """The objective's own rows on each interval (path_constraints.rows' form)."""
+        """The objective's own rows on each interval (path_constraints.limit_rows' form)."""
         return []
 
     def auxiliary_bounds(self) -> tuple[FloatArray, FloatArray]:

@@ -87,24 +87,26 @@ TRACK_DEFAULT: Any = None
 #: default, like TRACK_DEFAULT, is None typed as the resolved value.
 DERIVED = ("target", "solver", "tol")
 DERIVED_DEFAULT: Any = None
-#: The solver's tolerance unless told (min-time without a floor on N: FAST_START). A free-time
-#: optimum's T is only as exact as the last barrier parameter times the number of active bounds
-#: (hundreds of u bounds at a bang-bang optimum), and the solvers stop once that parameter is
-#: below the tolerance: at 1e-8 IPOPT and fatrop agreed on the rollers' minimum time to 3.5e-7
-#: only; at 1e-10 fatrop's minimum times on the rollers, the oval and the paper's lap were
-#: 4.5e-9 s above IPOPT's at 1e-12.
+#: The solver's tolerance unless told (fatrop on min-time without a floor on N: FAST_START).
+#: A free-time optimum's T is only as exact as the last barrier parameter times the number of
+#: active bounds (hundreds of u bounds at a bang-bang optimum), and the solvers stop once that
+#: parameter is below the tolerance: at 1e-8 IPOPT and fatrop agreed on the rollers' minimum
+#: time to 3.5e-7 only; at 1e-10 fatrop's minimum times on the rollers, the oval and the
+#: paper's lap were 4.5e-9 s above IPOPT's at 1e-12.
 TOL = {"distance": 1e-8, "min-time": 1e-10, "laps": 1e-10, "periodic": 1e-10}
-#: min-time without a floor on N: fatrop's first barrier parameter (its default: 0.1) and the
-#: tolerance that goes with it. Against a cost T of a few seconds, 0.1 times the barrier of 2N
-#: bounds on l and u first pulls l and u to the middle of their bounds: on the oval T rose from
-#: 6.06 to 7.2 s in 45 iterations, and the iteration count went anywhere from 130 to 684
-#: (median 284) over eight guesses whose T0 moved by 1e-9 relative. From 1e-2 it was 95 for all
-#: of them (the paper's lap 41 -> 39, the rollers 42 -> 51). From 1e-2 the last barrier
-#: parameter above 1e-10 is 7.6e-11, and the rollers stopped 3.7e-8 s long: at 1e-11 the three
-#: are 4.2e-10 to 6.9e-10 s above IPOPT's at 1e-12. With N >= 0 the default start is the faster
-#: (oval 221 -> 320, rollers 275 -> 351 iterations from 1e-2, medians of three guesses) and
-#: fatrop does not reach 1e-11 on the oval; on two laps of the paper's track 1e-2 ends 2.2e-7 s
-#: above the optimum, 0.1 3.4e-8 s: those keep fatrop's default and TOL.
+#: fatrop on min-time without a floor on N: its first barrier parameter (its default: 0.1) and
+#: the tolerance that goes with it (IPOPT starts at 0.1, as fatrop's default, and keeps TOL).
+#: Against a cost T of a few seconds, 0.1 times the barrier of 2N bounds on l and u first pulls
+#: l and u to the middle of their bounds: on the oval T rose from 6.06 to 7.2 s in 45
+#: iterations, and the iteration count went anywhere from 130 to 684 (median 284) over eight
+#: guesses whose T0 moved by 1e-9 relative. From 1e-2 it was 95 for all of them (the paper's
+#: lap 41 -> 39, the rollers 42 -> 51). From 1e-2 the last barrier parameter above 1e-10 is
+#: 7.6e-11, and the rollers stopped 3.7e-8 s long: at 1e-11 the three are 4.2e-10 to 6.9e-10 s
+#: above IPOPT's at 1e-12. With N >= 0 the default start is the faster (oval 221 -> 320,
+#: rollers 275 -> 351 iterations from 1e-2, medians of three guesses) and fatrop does not reach
+#: 1e-11 on the oval; on two laps of the paper's track 1e-2 ends 2.2e-7 s above the optimum,
+#: 0.1 3.4e-8 s: those keep fatrop's default and TOL. (The jumps' solves are IPOPT's: at 1e-11
+#: their grazing start no longer found the 7.5 mm hop, T = 1.091659 s.)
 FAST_START = {"mu_init": 1e-2, "tol": 1e-11}
 #: Most shooting intervals an OCP may have: measured, N = 10^4 takes about 260 MB (some 11 kB per
 #: interval with the passive comparison), so 2 x 10^5 stays within a few GB.
@@ -200,14 +202,14 @@ class OcpSettings:
         limits = self.limits  # validates them
         for name in ("min_normal_force", "grip", "max_power"):
             object.__setattr__(self, name, getattr(limits, name))
+        self._check_objective()
+        self._check_solver()
         tol = self.tol
-        if tol is None:
+        if tol is None:  # after the solver: fatrop's fast start has its own
             tol = FAST_START["tol"] if self.fast_start else TOL[self.objective]
         if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0):
             raise ValueError(f"tol must be positive, got {tol!r}")
         object.__setattr__(self, "tol", float(tol))
-        self._check_objective()
-        self._check_solver()
 
     @property
     def limits(self) -> PathLimits:
@@ -341,9 +343,13 @@ class OcpSettings:
 
     @property
     def fast_start(self) -> bool:
-        """True for min-time without a floor on N, whose default solver settings are
-        FAST_START."""
-        return self.objective == "min-time" and self.limits.normal_floor is None
+        """True for fatrop on min-time without a floor on N, whose default barrier start and
+        tolerance are FAST_START's."""
+        return (
+            self.objective == "min-time"
+            and self.solver == "fatrop"
+            and self.limits.normal_floor is None
+        )
 
     @property
     def free_time(self) -> bool:

@@ -81,26 +81,12 @@ def stage_quantities(
     }
 
 
-def rows(
-    limits: PathLimits,
-    path_step: ca.Function | None,
-    X: ca.MX,
-    U: ca.MX,
-    steps: ca.MX | None = None,
-) -> list[tuple[ca.MX, float, float]]:
-    """The active limits as (expression, lower, upper): each expression 4 x N, the four stages of
-    every interval (column k: interval k), the same bounds throughout
-    (:func:`stage_quantities` of ``path_step``, then :func:`limit_rows`)."""
-    if not limits.active or path_step is None:
-        return []
-    return limit_rows(limits, stage_quantities(path_step, X, U, steps))
-
-
 def limit_rows(
     limits: PathLimits, row: dict[str, ca.MX] | None
 ) -> list[tuple[ca.MX, float, float]]:
-    """:func:`rows` from the :func:`stage_quantities` already mapped (an objective's own rows
-    read them too)."""
+    """The active limits as (expression, lower, upper) from the :func:`stage_quantities`: each
+    expression 4 x N, the four stages of every interval (column k: interval k), the same bounds
+    throughout (an objective's own rows read the quantities too)."""
     if not limits.active or row is None:
         return []
     parts: list[tuple[ca.MX, float, float]] = []

@@ -60,7 +60,7 @@ class Stages:
     ) -> tuple[ca.MX, FloatArray, FloatArray, IntArray]:
         """The gap and path rows (g, its bounds, each row's kind), in the solver's order, from
         the states the integrator predicts (4 x N), the path limits' rows (each rows x N, its
-        bounds; :func:`pumptrack.path_constraints.rows`) and, for fatrop, what each stage
+        bounds; :func:`pumptrack.path_constraints.limit_rows`) and, for fatrop, what each stage
         parameter carries to the next stage (n_p x N; None: itself)."""
         gap = self.X[:, 1:] - x_next
         if self.stagewise and self.n_p:

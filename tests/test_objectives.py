@@ -90,7 +90,7 @@ def test_the_two_laps_are_the_passive_guess_lap_times_made_faster(two_laps: OcpR
 @needs_native
 def test_both_solvers_reach_the_same_minimum_time(lap: OcpResult) -> None:
     other = "ipopt" if lap.settings.solver == "fatrop" else "fatrop"
-    again = ocp.solve(lap.settings.with_(solver=other))
+    again = ocp.solve(lap.settings.with_(solver=other, tol=lap.settings.tol))  # like for like
     assert again.success and again.settings.solver == other
     assert again.objective == pytest.approx(lap.objective, rel=1e-8)
     # the same ride: s and s' agree everywhere (measured 1.0e-9, 4.6e-7); l' at the finish and
@@ -197,6 +197,9 @@ def test_default_n_and_solver_follow_the_objective() -> None:
     opts = [ocp.nlpsol_options(x, False, False, None)["fatrop"] for x in (s, held)]
     assert opts[0]["mu_init"] == ocp.FAST_START["mu_init"] and "mu_init" not in opts[1]
     assert OcpSettings(objective="min-time", tol=1e-9).tol == 1e-9  # a tolerance given stays
+    ipopt = s.with_(solver="ipopt")  # IPOPT starts at its own 0.1: TOL (the jumps' solves too)
+    assert not ipopt.fast_start and ipopt.tol == ocp.TOL["min-time"]
+    assert "mu_init" not in ocp.nlpsol_options(ipopt, False, False, None)["ipopt"]
     back = s.with_(objective="distance")  # derived settings are derived again
     assert back.N == 500 and back.target is None and back.solver == "ipopt"
     assert back.tol == ocp.TOL["distance"]

@@ -20,7 +20,6 @@ from pumptrack.cli_common import InputError
 from pumptrack.hybrid import output
 from pumptrack.hybrid.jump_solve import JumpSolution, replay, solve_with_jumps
 from pumptrack.hybrid.model import HybridModel, flight_unsupported
-from pumptrack.hybrid.ocp import ipopt_settings
 from pumptrack.hybrid.simulator import H_DEFAULT, HybridRun, HybridSettings
 from pumptrack.ocp import OcpSettings
 
@@ -89,7 +88,7 @@ def _ground_only(settings: OcpSettings, backend: str) -> dict:
     """The ground-only min-time optima on the same target: held down (N >= 0) and pulling."""
     out = {}
     for name, floor in (("no_lift_off", 0.0), ("ground_pulls", None)):
-        res = ocp.solve(ipopt_settings(settings).with_(min_normal_force=floor), backend)
+        res = ocp.solve(settings.with_(solver="ipopt", min_normal_force=floor), backend)
         out[name] = {"T": res.T if res.success else None, "status": res.status,
                      "iterations": res.iterations, "solve_seconds": res.solve_seconds}  # fmt: skip
     return out

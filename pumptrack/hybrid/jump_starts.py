@@ -20,7 +20,7 @@ import numpy as np
 
 from pumptrack import dynamics, layout, ocp
 from pumptrack.hybrid.model import HybridModel, embed, ground_part
-from pumptrack.hybrid.ocp import PhasePlan, PhaseValues, ipopt_settings
+from pumptrack.hybrid.ocp import PhasePlan, PhaseValues
 from pumptrack.hybrid.simulator import (
     FLIGHT,
     GROUND,
@@ -127,7 +127,7 @@ def from_run(name: str, run: HybridRun, settings: OcpSettings) -> Start:
 def grazing(settings: OcpSettings, backend: str) -> Start | None:
     """The grazing start (module docstring); None when the ground-only optimum has no N = 0
     arc or is not found."""
-    held = ocp.solve(ipopt_settings(settings).with_(min_normal_force=0.0), backend)
+    held = ocp.solve(settings.with_(solver="ipopt", min_normal_force=0.0), backend)
     if not held.success:
         return None
     normal = dynamics.contact(held.x[:-1], held.u, held.settings.params, held.backend,

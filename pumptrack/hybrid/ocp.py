@@ -33,25 +33,12 @@ from pumptrack.arrays import FloatArray
 from pumptrack.hybrid.ocp_functions import PhaseFunctions
 from pumptrack.hybrid.simulator import FLIGHT, GROUND
 from pumptrack.ocp import OcpSettings, Progress, nlpsol_options
-from pumptrack.path_constraints import PathLimits
 
 #: The kinds of constraint rows.
 DEFECT, GROUND_N, FLIGHT_GAP, JUNCTION, LIFT_OFF_N = range(5)
 #: Fewest shooting intervals of a phase.
 MIN_PHASE_INTERVALS = 8
 GROUND_IN_FLIGHT = list(layout.GROUND_IN_FLIGHT)
-
-
-#: The tolerance of the jumps' IPOPT solves and of their ground-only comparisons, unless one is
-#: given. min-time's own (pumptrack.ocp.TOL, 1e-11) goes with fatrop's barrier start there;
-#: measured at 1e-11 here, the grazing start ends on a flight sequence its replay does not
-#: confirm (T = 1.144360 s) and the 7.5 mm hop (T = 1.091659 s at 1e-10) is not found.
-TOL = 1e-10
-
-
-def ipopt_settings(settings: OcpSettings) -> OcpSettings:
-    """The settings of a jumps solve: IPOPT, at TOL unless a tolerance was given."""
-    return settings.with_(solver="ipopt", tol=settings.tol if settings.given("tol") else TOL)
 
 
 def state_size(mode: str) -> int:
@@ -142,8 +129,7 @@ def _phase_rows(fns: PhaseFunctions, ph: _Symbols) -> list[tuple[ca.MX, float, f
     H = ca.repmat(ph.T / n, 1, n)
     if ph.mode == GROUND:
         x_next = fns.ground_step.map(n)(ph.X[:, :n], ph.U, H)
-        limits = PathLimits(min_normal_force=0.0)
-        normal = path_constraints.rows(limits, fns.ground_path, ph.X, ph.U, H)[0][0]
+        normal = path_constraints.stage_quantities(fns.ground_path, ph.X, ph.U, H)["N"]
         path = (ca.vec(normal), 0.0, np.inf, GROUND_N)
     else:
         x_next, gaps = fns.flight.map(n)(ph.X[:, :n], ph.U, H)
@@ -222,7 +208,7 @@ def build(
     cost = ca.MX(0)
     for ph in phases:
         cost += ph.T + settings.u_weight * ph.T / ph.U.shape[1] * ca.sumsqr(ph.U)
-    opts = nlpsol_options(ipopt_settings(settings), False, False,
+    opts = nlpsol_options(settings.with_(solver="ipopt"), False, False,
                            {"ipopt": options} if options else None)  # fmt: skip
     callback = None
     if progress is not None:
