@@ -15,6 +15,7 @@ from pumptrack import __version__
 
 
 def _commands() -> dict[str, Callable[[list[str] | None], int]]:
+    # lazy: each command imports its own modules; `pumptrack --version` needs none of them
     from pumptrack import solve
     from pumptrack.hybrid import cli
     from pumptrack.sweep import __main__ as sweep_main

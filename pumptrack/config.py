@@ -16,7 +16,7 @@ from typing import Any
 
 from pumptrack.layout import PARAM_NAMES
 from pumptrack.loss_presets import PRESETS
-from pumptrack.ocp import HESSIAN_MODES, OBJECTIVES, SOLVERS
+from pumptrack.problem import HESSIAN_MODES, OBJECTIVES, SOLVERS
 from pumptrack.view.animation import FORMATS as ANIMATION_FORMATS
 
 NUMBER = "a number"

@@ -13,9 +13,7 @@ N and grip are taken over the grid points and the stages.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -24,10 +22,6 @@ from pumptrack.arrays import FloatArray
 from pumptrack.integrator import STAGE_OFFSETS, STAGE_WEIGHTS
 from pumptrack.params import Params
 from pumptrack.tracks import Track
-
-if TYPE_CHECKING:
-    from pumptrack.ocp import OcpResult
-    from pumptrack.passive import PassiveRun
 
 #: What riders deliver: elite BMX riders' peak pedalling power, 1539 +- 148 W over 50 m sprints
 #: (Rylands, Roberts, Cheetham, Baker, JEPonline 16(3):40-50, 2013, SRM power meter).
@@ -163,31 +157,3 @@ def summary(d: Derived, s: FloatArray, track: Track) -> dict:
 def mean_positive_power(d: Derived) -> float:
     """The mean positive link power over the run [W]: positive link work / duration."""
     return float(d.work_link_positive[-1] / (d.t[-1] - d.t[0]))
-
-
-@dataclass(frozen=True)
-class Evaluation:
-    """The derived quantities of an optimum and of its passive runs, by label."""
-
-    optimum: Derived
-    passive: dict[str, Derived]
-
-    def drift(self, label: str) -> FloatArray:
-        """The energy balance's residual along a passive run relative to ``|E(0)|``, E = K + U:
-        without losses (u = 0, l' = 0) the drift of E; the integrator's error either way."""
-        run = self.passive[label]
-        return run.energy_residual / abs(run.energy[0])
-
-
-def evaluate_solution(result: OcpResult, runs: Sequence[PassiveRun]) -> Evaluation:
-    """Evaluate an OcpResult and its PassiveRuns once, for every output to read."""
-    s = result.settings
-    passive = {
-        run.label: evaluate(
-            run.trajectory.t, run.trajectory.x, run.trajectory.u, result.h, s.params, s.track,
-            result.backend,
-        )
-        for run in runs
-    }  # fmt: skip
-    optimum = evaluate(result.t, result.x, result.u, result.h, s.params, s.track, result.backend)
-    return Evaluation(optimum=optimum, passive=passive)

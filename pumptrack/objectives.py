@@ -1,4 +1,4 @@
-"""What each objective puts into the multiple-shooting NLP: cost, steps, end constraints, guess.
+"""What each objective puts into the multiple-shooting NLP: cost, steps, end constraints.
 
 - ``distance`` (the paper's): fixed T = N h, ``J = h sum_k [q^T (x_k + x_{k+1}) / 2 + u_k^2]``
   (trapezoidal in the states, exact in u).
@@ -12,66 +12,22 @@
 A free-time objective's only stage parameter is T (``n_p = 1``); :mod:`pumptrack.shooting`
 carries it from stage to stage for fatrop or keeps one T for IPOPT.
 
-The initial guess of a free-time problem is the passive roll-out (u = 0) from x0 over N steps of
-T0 / N, T0 chosen so that it ends on the target: a point that satisfies every constraint (zero
-defects, the bounds, the end) from which the interior-point method only has to improve T. Only
-when the passive bike never gets there is it the continuation from the distance optimum over the
-settings' T, cut where it reaches the target (measured: README, "Lap time").
+Each objective's initial guess is a strategy above the transcription
+(:mod:`pumptrack.initial_guesses`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
-from pumptrack import layout, passive
+from pumptrack import layout
 from pumptrack.arrays import FloatArray
-from pumptrack.simulate import simulate
-
-if TYPE_CHECKING:
-    from pumptrack.ocp import OcpSettings
-    from pumptrack.shooting import Stages
-
-KINDS = ("distance", "min-time", "laps", "periodic")
-FREE_TIME = ("min-time", "laps", "periodic")
-#: Shooting intervals of a free-time problem unless --N says otherwise (laps: this many per lap).
-DEFAULT_N = 500
-#: The shortest step a free-time problem may take [s] (a lower bound on T / N, keeping T > 0).
-MIN_STEP = 1e-4
-#: How long the passive guess may roll before it counts as never reaching the target [s], and
-#: how much of it is rolled out at a time.
-PASSIVE_GUESS_HORIZON = 120.0
-PASSIVE_GUESS_CHUNK = 5.0
-#: Tolerance of T0, the passive N-step roll-out's time to the target [s].
-ROOT_TOL = 1e-12
-
-
-@dataclass(frozen=True)
-class Guess:
-    """An initial point: states (N+1, 4), inputs (N,), the solver's multipliers (optional) and,
-    for free time, the horizon T [s]."""
-
-    x: FloatArray
-    u: FloatArray
-    lam_x: FloatArray | None = None  #: bound multipliers of the decision vector
-    lam_g: FloatArray | None = None  #: multipliers of the constraints
-    T: float | None = None  #: the guess's horizon (free time)
-    aux: FloatArray | None = None  #: the objective's auxiliary controls (N, n_a), if it has any
-
-
-class NoGuessError(ValueError):
-    """No initial guess reaches a free-time problem's target (reported in one line)."""
-
-
-def default_target(settings: OcpSettings) -> float:
-    """One lap from the start on a closed track (K laps for ``laps``), the end on an open one."""
-    track, s0 = settings.track, settings.initial_state[0]
-    if settings.objective == "laps":
-        return s0 + (settings.laps or 1) * track.extent
-    return s0 + track.extent if track.closed else track.extent
+from pumptrack.guess import Guess
+from pumptrack.problem import MIN_STEP, OcpSettings
+from pumptrack.shooting import Stages
 
 
 @dataclass(frozen=True)
@@ -128,13 +84,6 @@ class Objective:
         """Which entries of x_0 are fixed to x0 (all of them: the paper's start)."""
         return (True,) * layout.N_STATE
 
-    def guess(self, backend: str) -> Guess:
-        """The paper's initial guess: the u = 0 roll-out from x0 over N steps of h."""
-        s = self.settings
-        u = np.zeros(s.N)
-        traj = simulate(s.initial_state, u, s.h, s.params, backend, s.track)
-        return Guess(traj.x, u)
-
 
 @dataclass(frozen=True)
 class FreeTime(Objective):
@@ -157,94 +106,3 @@ class FreeTime(Objective):
 
     def parameter_bounds(self) -> tuple[FloatArray, FloatArray]:
         return np.array([MIN_STEP * self.settings.N]), np.array([np.inf])
-
-    def guess(self, backend: str) -> Guess:
-        """The passive roll-out ending on the target; else continuation from distance."""
-        s = self.settings
-        T0 = passive_time(s, backend)
-        if T0 is not None:
-            u = np.zeros(s.N)
-            traj = simulate(s.initial_state, u, T0 / s.N, s.params, backend, s.track)
-            return Guess(traj.x, u, T=T0)
-        return continuation_guess(s, backend)
-
-
-def _target(s: OcpSettings) -> float:
-    """A free-time problem's target (OcpSettings resolves it for them)."""
-    assert s.target is not None, "free-time settings have their target resolved"
-    return s.target
-
-
-def passive_time(settings: OcpSettings, backend: str) -> float | None:
-    """T0 such that N RK4 steps of T0 / N with u = 0 from x0 end on the target; None if the
-    passive bike does not get there within PASSIVE_GUESS_HORIZON."""
-    s, target = settings, _target(settings)
-    T = _passive_arrival(s, backend)
-    if T is None:
-        return None
-
-    def miss(T: float) -> float:
-        end = simulate(s.initial_state, np.zeros(s.N), T / s.N, s.params, backend, s.track)
-        return float(end.x[-1, 0]) - target
-
-    from scipy.optimize import brentq  # 0.4 s to import: only free-time problems need it
-
-    # s_N grows with T (the bike moves forward until it arrives): bracket, then Brent
-    lo, hi = T, T
-    while miss(lo) > 0:
-        lo /= 1.25
-    while miss(hi) < 0:
-        hi *= 1.25
-        if hi > 2 * PASSIVE_GUESS_HORIZON:  # the coarser N-step roll-out never gets there
-            return None
-    return float(brentq(miss, lo, hi, xtol=ROOT_TOL, rtol=4 * np.finfo(float).eps))
-
-
-def _passive_arrival(s: OcpSettings, backend: str) -> float | None:
-    """When the u = 0 roll-out from x0 (steps of the settings' h) reaches the target, rolled
-    out PASSIVE_GUESS_CHUNK at a time up to PASSIVE_GUESS_HORIZON; None if it does not."""
-    n = int(np.ceil(PASSIVE_GUESS_CHUNK / s.h))
-    start, t0 = np.asarray(s.initial_state, float), 0.0
-    while t0 < PASSIVE_GUESS_HORIZON:
-        roll = simulate(start, np.zeros(n), s.h, s.params, backend, s.track)
-        arrival = passive.time_to_reach(roll, _target(s))
-        if arrival is not None:
-            return t0 + arrival
-        start, t0 = roll.x[-1], t0 + float(roll.t[-1])
-    return None
-
-
-def continuation_guess(settings: OcpSettings, backend: str) -> Guess:
-    """The distance optimum over the settings' T, up to where it reaches the target, on the
-    free-time grid; NoGuessError when it does not get there either."""
-    from pumptrack.ocp import solve  # ocp builds on this module
-
-    s = settings
-    distance = s.with_(
-        objective="distance", target=None, laps=None, intervals=None, u_weight=0.0, solver="ipopt"
-    )
-    result = solve(distance, backend=backend)
-    target = _target(s)
-    t_end = passive.time_to_reach(result.trajectory(), target) if result.success else None
-    if t_end is None:
-        reached = float(np.max(result.x[:, 0]))
-        raise NoGuessError(
-            f"{s.objective}: no initial guess reaches the target {s.track.coordinate} = "
-            f"{target:.6g}: the passive bike does not get there within "
-            f"{PASSIVE_GUESS_HORIZON:g} s, nor does the distance optimum over T = {s.T:g} s "
-            f"(it reaches {reached:.6g}); the target may be out of reach from x0 = "
-            f"{list(s.initial_state)}"
-        )
-    grid = np.linspace(0.0, t_end, s.N + 1)
-    x = np.stack([np.interp(grid, result.t, result.x[:, i]) for i in range(4)], axis=1)
-    u = np.interp(grid[:-1], result.t[:-1], result.u)
-    return Guess(x, u, T=t_end)
-
-
-def for_settings(settings: OcpSettings) -> Objective:
-    """The objective of the settings."""
-    if settings.objective == "periodic":
-        from pumptrack.periodic import Periodic  # periodic builds on this module
-
-        return Periodic(settings)
-    return FreeTime(settings) if settings.objective in FREE_TIME else Objective(settings)

@@ -8,22 +8,18 @@ T; a run that never gets there within it is reported as not reached (time None).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pumptrack import layout
+from pumptrack.nlp import OcpResult
 from pumptrack.params import Params
-from pumptrack.simulate import Trajectory, simulate
+from pumptrack.rollout import simulate
 from pumptrack.tracks import Track
-
-if TYPE_CHECKING:
-    from pumptrack.ocp import OcpResult
+from pumptrack.trajectory import Trajectory, time_to_reach
 
 #: How much longer than the optimum's horizon a passive run may take before it counts as stalled.
 HORIZON_FACTOR = 4.0
-#: A lap counts as completed when the run gets within this fraction of a lap of its end.
-LAP_TOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -35,18 +31,6 @@ class PassiveRun:
     time_to_target: float | None  #: first time s reaches the target [s]; None if never
     trajectory: Trajectory
 
-
-def time_to_reach(traj: Trajectory, target: float) -> float | None:
-    """First time s(t) >= target, linearly interpolated between steps; None if never."""
-    s = traj.x[:, 0]
-    above = np.nonzero(s >= target)[0]
-    if above.size == 0:
-        return None
-    k = int(above[0])
-    if k == 0:
-        return float(traj.t[0])
-    frac = (target - s[k - 1]) / (s[k] - s[k - 1])
-    return float(traj.t[k - 1] + frac * (traj.t[k] - traj.t[k - 1]))
 
 
 def passive_runs(
@@ -81,19 +65,6 @@ def runs_for(result: OcpResult) -> list[PassiveRun]:
         x0, s.l_bounds, target, result.T, result.h, s.params, result.backend, s.track
     )
 
-
-def lap_times(traj: Trajectory, lap: float, laps: int | None = None) -> list[float]:
-    """The durations of the laps of length ``lap`` (in s) a trajectory completes from its start
-    (at most ``laps``); the crossings interpolated as :func:`time_to_reach` does."""
-    s0, s_end, ends = float(traj.x[0, 0]), float(traj.x[-1, 0]), [float(traj.t[0])]
-    done = (s_end - s0) / lap + LAP_TOL  # a free-time optimum ends on its last lap to rounding
-    count = int(np.floor(done)) if laps is None else laps
-    for k in range(1, count + 1):
-        end = time_to_reach(traj, min(s0 + k * lap, s_end) if k <= done else s0 + k * lap)
-        if end is None:
-            break
-        ends.append(end)
-    return [b - a for a, b in zip(ends[:-1], ends[1:], strict=True)]
 
 
 def lap_time_reduction_percent(runs: list[PassiveRun], T: float) -> float | None:

@@ -28,59 +28,22 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import casadi as ca
 import numpy as np
 
-from pumptrack import layout
+from pumptrack import derived, layout
 from pumptrack.arrays import FloatArray
+from pumptrack.guess import Guess
 from pumptrack.integrator import STAGE_WEIGHTS
-from pumptrack.objectives import MIN_STEP, FreeTime, Guess
+from pumptrack.objectives import FreeTime
+from pumptrack.problem import MIN_STEP
+from pumptrack.shooting import Stages
 
-if TYPE_CHECKING:
-    from pumptrack.ocp import OcpSettings
-    from pumptrack.shooting import Stages
-
-MODES = ("power", "lap_time")
 N_STAGES = len(STAGE_WEIGHTS)
 #: fatrop's stage parameters: T, the entry state's s', l, l' (copied on from stage 0), and the
 #: mean positive link power summed up to the stage.
 P_T, P_ENTRY, P_WORK = 0, slice(1, layout.N_STATE), layout.N_STATE
-
-
-def check(settings: OcpSettings) -> None:
-    """The periodic settings: a closed track, losses, one mode with a positive value."""
-    track = settings.track
-    if not track.closed:
-        raise ValueError(f"periodic needs a closed track (a lap to repeat); '{track.name}' is open")
-    if not settings.params.has_losses:
-        raise ValueError(
-            "periodic needs losses: without them a steady lap takes no work and any speed holds "
-            "(ill-posed); give --losses asphalt|dirt or --c-rr / --cda"
-        )
-    given = [m for m in MODES if getattr(settings, m) is not None]
-    if len(given) != 1:
-        raise ValueError(
-            "periodic needs exactly one of power (--power P [W]: the fastest lap at that mean "
-            "positive link power) and lap_time (--lap-time T [s]: the least work for that lap)"
-        )
-    value = getattr(settings, given[0])
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"{given[0]} must be a number, got {value!r}")
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{given[0]} must be positive and finite, got {value!r}")
-    lap_end = settings.initial_state[0] + track.extent
-    if settings.target is not None and abs(settings.target - lap_end) > 1e-12 * abs(lap_end):
-        raise ValueError("periodic rides one lap from the start: give no target")
-    if settings.u_weight != 0.0 and settings.lap_time is not None:
-        raise ValueError("u_weight applies to periodic's power mode (the lap-time mode's cost "
-                         "is the rider's work)")  # fmt: skip
-
-
-def mode(settings: OcpSettings) -> str:
-    """The mode: "power" or "lap_time"."""
-    return "power" if settings.power is not None else "lap_time"
 
 
 def _weights() -> ca.DM:
@@ -175,8 +138,6 @@ class Periodic(FreeTime):
         """The slacks of a guess without them: max(P_link, 0) at its stages."""
         if guess.aux is not None:
             return guess
-        from pumptrack import derived  # derived reads the results of this problem
-
         s = self.settings
         T = guess.T if guess.T is not None else s.lap_time
         assert T is not None, "a guess of the power mode carries its T"
@@ -185,9 +146,3 @@ class Periodic(FreeTime):
         d = derived.evaluate(t, guess.x, guess.u, h, s.params, s.track, backend)
         sigma = np.maximum(d.stage_contact.power_link, 0.0)
         return Guess(guess.x, guess.u, guess.lam_x, guess.lam_g, T, sigma)
-
-    def guess(self, backend: str) -> Guess:
-        """The continuation in the loss scale (pumptrack.steady)."""
-        from pumptrack import steady  # steady solves this module's problems
-
-        return steady.initial_guess(self.settings, backend)

@@ -4,7 +4,7 @@
 s (``t,phi,dphi,l,dl,u,speed`` on the paper's track; SI units, u empty on the last row, speed the
 bike's ``|dx^b/dt|``); ``summary.json`` holds the track (name, spec hash, parameters), IPOPT's
 account, the passive comparison, the energy drift of the passive runs, every setting used and,
-on the paper's track, the paper's quantities (:mod:`pumptrack.scenarios.paper`).
+each scenario's entry (:class:`pumptrack.scenario.Scenario`: on the paper's track, the paper's).
 ``load_result`` reads both back into an OcpResult, so that figures and report can be redrawn
 without solving again.
 """
@@ -20,21 +20,16 @@ import numpy as np
 
 from pumptrack import derived, tracks
 from pumptrack.arrays import FloatArray
-from pumptrack.derived import Derived, Evaluation
-from pumptrack.objectives import FREE_TIME
-from pumptrack.ocp import Guess, OcpResult, OcpSettings
+from pumptrack.derived import Derived
+from pumptrack.evaluation import Evaluation
+from pumptrack.guess import Guess
+from pumptrack.nlp import OcpResult
 from pumptrack.params import Params
-from pumptrack.passive import (
-    LAP_TOL,
-    PassiveRun,
-    lap_time_reduction_percent,
-    lap_times,
-    reduction_note,
-    time_to_reach,
-)
-from pumptrack.scenarios import paper
-from pumptrack.simulate import Trajectory
+from pumptrack.passive import PassiveRun, lap_time_reduction_percent, reduction_note
+from pumptrack.problem import FREE_TIME, OcpSettings
+from pumptrack.scenario import Scenario
 from pumptrack.tracks import Track
+from pumptrack.trajectory import LAP_TOL, Trajectory, lap_times, time_to_reach
 
 #: trajectory.csv's columns after the state, input and speed: the contact forces [N], the grip
 #: [-] and the rider's powers [W] (pumptrack.derived), evaluated with the input held from there.
@@ -57,8 +52,14 @@ def trajectory_columns(coordinate: str) -> tuple[str, ...]:
     return ("t", coordinate, f"d{coordinate}", "l", "dl", "u", "speed", *CONTACT_COLUMNS)
 
 
-def summarize(result: OcpResult, runs: list[PassiveRun], evaluation: Evaluation) -> dict:
-    """The summary.json content, from the solution, its passive runs and their evaluation."""
+def summarize(
+    result: OcpResult,
+    runs: list[PassiveRun],
+    evaluation: Evaluation,
+    scenarios: tuple[Scenario, ...] = (),
+) -> dict:
+    """The summary.json content, from the solution, its passive runs and their evaluation, with
+    an entry of each scenario that has one."""
     s = result.settings
     track = s.track
     speed = evaluation.optimum.kin.speed
@@ -126,9 +127,10 @@ def summarize(result: OcpResult, runs: list[PassiveRun], evaluation: Evaluation)
         "settings": s.as_dict(),
         "trajectory_columns": column_units(track),
     }
-    if paper.applies(track):
-        one_lap = s.objective in ("min-time", "laps") and abs(summary["laps"] - 1.0) <= LAP_TOL
-        summary["paper"] = paper.summary(result.t, speed, one_lap)
+    for scenario in scenarios:
+        entry = scenario.summary(result.t, speed, summary)
+        if entry is not None:
+            summary[scenario.name] = entry
     return summary
 
 

@@ -17,7 +17,16 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from pumptrack import __version__, derived, passive, provenance, results, steady, tracks
+from pumptrack import (
+    __version__,
+    parallel,
+    passive,
+    provenance,
+    results,
+    steady,
+    steady_summary,
+    tracks,
+)
 from pumptrack.cli_common import (
     InputError,
     OneLineParser,
@@ -27,19 +36,14 @@ from pumptrack.cli_common import (
 )
 from pumptrack.config import ConfigError, implausible
 from pumptrack.config import read as read_config
-from pumptrack.objectives import Guess, NoGuessError
-from pumptrack.ocp import (
-    HESSIAN_MODES,
-    OBJECTIVES,
-    SOLVERS,
-    OcpResult,
-    OcpSettings,
-    build_nlp,
-    initial_guess,
-    solve,
-)
-from pumptrack.scenarios import paper
-from pumptrack.scenarios.registry import SCENARIOS
+from pumptrack.evaluation import Evaluation, evaluate_solution
+from pumptrack.guess import Guess, NoGuessError
+from pumptrack.initial_guesses import initial_guess
+from pumptrack.nlp import OcpResult, build_nlp
+from pumptrack.ocp import solve
+from pumptrack.problem import HESSIAN_MODES, OBJECTIVES, SOLVERS, OcpSettings
+from pumptrack.scenario import Scenario
+from pumptrack.scenarios.registry import SCENARIOS, for_track
 from pumptrack.view.animation import FORMATS as ANIMATION_FORMATS
 
 
@@ -316,17 +320,11 @@ def _rows(summary: dict) -> list[tuple[str, str]]:
     return rows
 
 
-def _paper_table(summary: dict) -> bool:
-    """The paper's side-by-side table: its distance problem, or a minimum-time lap."""
-    return "paper" in summary and (
-        summary["objective_kind"] == "distance" or bool(summary["paper"]["lap_claim"])
-    )
-
-
-def table(summary: dict) -> str:
-    """The terminal table: ours, with the paper's figures beside on the paper's track."""
-    if _paper_table(summary):
-        rows = paper.table_rows(summary)
+def table(summary: dict, scenarios: tuple[Scenario, ...] = ()) -> str:
+    """The terminal table: ours, with a scenario's figures beside where it has a table (the
+    paper's on its track)."""
+    rows = next((r for sc in scenarios if (r := sc.table_rows(summary)) is not None), None)
+    if rows is not None:
         width = max(len(r[0]) for r in rows)
         lines = [f"{'quantity':<{width}}  {'paper':>8}  {'ours':>8}"]
         lines += [f"{a:<{width}}  {b:>8}  {c:>8}" for a, b, c in rows]
@@ -373,10 +371,11 @@ def run(opts: dict, settings: OcpSettings) -> int:
     except NoGuessError as exc:
         raise InputError(str(exc)) from exc
     runs = passive.runs_for(result)
-    evaluation = derived.evaluate_solution(result, runs)
-    summary = results.summarize(result, runs, evaluation)
+    evaluation = evaluate_solution(result, runs)
+    scenarios = for_track(settings.track)
+    summary = results.summarize(result, runs, evaluation, scenarios)
     if settings.objective == "periodic":
-        summary["periodic"] = steady.summary(settings, result, outcome, runs)
+        summary["periodic"] = steady_summary.summary(settings, result, outcome, runs)
     summary["provenance"] = provenance.record(settings.track.spec.digest, opts.get("argv"))
     results.write_trajectory(out / "trajectory.csv", result, evaluation.optimum)
     results.write_warm_start(out / results.WARM_START_FILE, result)
@@ -385,11 +384,11 @@ def run(opts: dict, settings: OcpSettings) -> int:
     if result.success:
         written += _views(out, opts, result, evaluation, say)
     if opts["figures"] and result.success:
-        written += _figures_and_report(out, opts, result, runs, summary, evaluation, say)
-    print(table(summary))
+        written += _figures_and_report(out, opts, result, runs, summary, evaluation, scenarios, say)
+    print(table(summary, scenarios))
     print(f"wrote {', '.join(written)} to {out}/")
     if outcome is not None and result.success and not outcome.exists:
-        print(f"answer: {steady.answer(summary['periodic'])}")
+        print(f"answer: {steady_summary.answer(summary['periodic'])}")
         return EXIT_NO_STEADY_LAP
     if not result.success:
         print(
@@ -433,8 +432,9 @@ def _solve(
     return result, None
 
 
-def _views(out: Path, opts: dict, result: OcpResult, evaluation: derived.Evaluation, say):
+def _views(out: Path, opts: dict, result: OcpResult, evaluation: Evaluation, say):
     """ride.html, and the animation if asked for."""
+    # lazy: the viewer reads plotly's bundle; a run without it does not import it
     from pumptrack import view
 
     say("pumptrack: writing ride.html (3-D viewer) ...")
@@ -448,17 +448,18 @@ def _views(out: Path, opts: dict, result: OcpResult, evaluation: derived.Evaluat
 
 def _figures_and_report(
     out: Path, opts: dict, result: OcpResult, runs, summary: dict,
-    evaluation: derived.Evaluation, say,
+    evaluation: Evaluation, scenarios: tuple[Scenario, ...], say,
 ) -> list[str]:  # fmt: skip
-    """Figures and report.md (these modules import matplotlib)."""
-    from pumptrack import parallel, plots, report
+    """Figures and report.md."""
+    # lazy: these modules import matplotlib (0.5 s), which a run without figures does not need
+    from pumptrack import figures, report_text
 
     formats = ("png", "svg") if opts.get("svg") else ("png",)
     processes = parallel.workers()
-    say(plots.announcement(result.settings.track, formats, processes))
-    names = plots.write_all(out, result, runs, evaluation, formats, processes)
+    say(figures.announcement(len(figures.figures_for(scenarios)), formats, processes))
+    names = figures.write_all(out, result, runs, evaluation, formats, processes, scenarios)
     say("pumptrack: writing report.md ...")
-    report.write(out, summary, names)
+    report_text.write(out, summary, names, scenarios)
     return [*names, "report.md"]
 
 
@@ -469,6 +470,7 @@ def main(argv: list[str] | None = None) -> int:
         opts = options(argv)
         opts["argv"] = list(sys.argv[1:] if argv is None else argv)
         if opts.get("jumps"):
+            # lazy: the jump stack's modules are imported only for a run with jumps
             from pumptrack.hybrid import jump_cli
 
             jump_cli.check_options(opts)

@@ -24,21 +24,19 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from pumptrack import dynamics, layout, periodic
+from pumptrack import derived, layout, nlp
 from pumptrack.arrays import FloatArray
+from pumptrack.guess import Guess, NoGuessError
 from pumptrack.integrator import STAGE_WEIGHTS
-from pumptrack.objectives import Guess, NoGuessError
+from pumptrack.nlp import OcpResult
 from pumptrack.params import Params
-from pumptrack.simulate import simulate
-
-if TYPE_CHECKING:
-    from pumptrack.ocp import OcpResult, OcpSettings
-    from pumptrack.passive import PassiveRun
-    from pumptrack.tracks import Track
+from pumptrack.problem import OcpSettings, periodic_mode
+from pumptrack.rollout import simulate
+from pumptrack.tracks import Track
+from pumptrack.trajectory import resample
 
 #: Where progress lines go (None: nowhere).
 Say = Callable[[str], None] | None
@@ -142,12 +140,10 @@ class Continuation:
 
     def attempt(self, scale: float) -> bool:
         """Solve at ``scale`` from the current guess; on success move there."""
-        from pumptrack.ocp import solve
-
         settings = scaled(self.settings, scale)
         if scale < 1.0:
             settings = settings.with_(max_iter=min(STEP_MAX_ITER, settings.max_iter))
-        result = solve(settings, self.backend, guess=self.guess)
+        result = nlp.solve(settings, self.backend, self.guess)
         self.record(scale, result)
         if result.success:
             self.scale, self.result = scale, result
@@ -213,8 +209,6 @@ def on_the_ground(
     settings: OcpSettings, guess: Guess, backend: str, margin: float = 0.0
 ) -> bool:
     """Whether a lossless lap keeps N >= margin m g at its grid points and RK4 stages."""
-    from pumptrack import derived  # derived reads results of the OCP
-
     s, T = settings, guess.T
     assert T is not None
     t = T / s.N * np.arange(s.N + 1, dtype=np.float64)
@@ -254,8 +248,6 @@ def towards_power(c: Continuation, power: float) -> None:
     positive power is the budget (within POWER_MATCH; the lap time scaled by (P / budget)^(1/2)
     first, then by the secant in log P over log T, by at most MAX_RETIME a step): the power
     mode's guess. Stops at the first lap time that does not solve."""
-    from pumptrack.ocp import solve as solve_ocp
-
     assert c.result is not None and c.settings.lap_time is not None
     T, P = c.settings.lap_time, c.result.objective
     exponent = -2.0  # P ~ T^-2 (rolling ~ v, air ~ v^3)
@@ -265,7 +257,7 @@ def towards_power(c: Continuation, power: float) -> None:
         ratio = float(np.clip((power / P) ** (1 / exponent), 1 / MAX_RETIME, MAX_RETIME))
         sub = c.settings.with_(lap_time=T * ratio)
         capped = sub.with_(max_iter=min(STEP_MAX_ITER, sub.max_iter))
-        result = solve_ocp(capped, c.backend, guess=retimed(c.guess, T * ratio))
+        result = nlp.solve(capped, c.backend, retimed(c.guess, T * ratio))
         c.record(1.0, result)
         if not result.success:
             return
@@ -317,8 +309,6 @@ class Outcome:
 def solve(settings: OcpSettings, backend: str = "native", say: Say = None) -> Outcome:
     """The continuation on COARSE_N intervals, then the settings' N from its lap interpolated
     (README, Periodic: 7.4 s against 25.7 s for the continuation on N = 500 itself)."""
-    from pumptrack.ocp import solve as solve_ocp
-
     if settings.N <= COARSE_N:
         return _solve(settings, backend, say)
     coarse = _solve(settings.with_(intervals=COARSE_N), backend, say)
@@ -326,7 +316,7 @@ def solve(settings: OcpSettings, backend: str = "native", say: Say = None) -> Ou
     # no lap at the full losses: the answer's problem (the power mode's: at its lap time)
     fine = settings if coarse.exists else scaled(coarse.continuation.settings, scale)
     fine = fine.with_(intervals=settings.N)
-    result = solve_ocp(fine, backend, guess=refined(coarse.result, settings.N))
+    result = nlp.solve(fine, backend, refined(coarse.result, settings.N))
     c = coarse.continuation
     c.record(scale, result)
     return Outcome(result, coarse.exists, c, describe(settings, result, coarse.exists, c))
@@ -335,22 +325,18 @@ def solve(settings: OcpSettings, backend: str = "native", say: Say = None) -> Ou
 def refined(result: OcpResult, n: int) -> Guess:
     """A solution interpolated onto n intervals of the same T (states linearly, the input held);
     the slacks are filled in from the new grid (Periodic.complete)."""
-    t = result.T / n * np.arange(n + 1)
-    x = np.stack([np.interp(t, result.t, result.x[:, i]) for i in range(layout.N_STATE)], 1)
-    u = result.u[np.minimum(np.searchsorted(result.t, t[:-1], side="right") - 1, result.u.size - 1)]
-    return Guess(x, u, T=result.T)
+    on_grid = resample(result.trajectory(), result.T / n * np.arange(n + 1))
+    return Guess(on_grid.x, on_grid.u, T=result.T)
 
 
 def _solve(settings: OcpSettings, backend: str, say: Say) -> Outcome:
     """Continuation, the full problem, and the largest loss scale if that fails."""
-    from pumptrack.ocp import solve as solve_ocp
-
     c = start(settings, backend, say)
     stalled = c.step < MIN_SCALE_STEP  # the continuation's bracket is the answer already
     if settings.power is not None and c.scale >= 1.0:
         towards_power(c, settings.power)
     if not stalled and (settings.lap_time is not None or c.scale >= 1.0):
-        result = solve_ocp(settings, backend, guess=c.guess)
+        result = nlp.solve(settings, backend, c.guess)
         c.record(1.0, result)
         if result.success or settings.power is not None:  # the power mode's: a solver failure
             return Outcome(result, result.success, c, describe(settings, result, True, c))
@@ -383,7 +369,7 @@ def describe(settings: OcpSettings, result: OcpResult, exists: bool, c: Continua
     assert result.aux is not None
     power = float(np.sum(result.aux @ np.asarray(STAGE_WEIGHTS)) / result.settings.N)
     info: dict = {
-        "mode": periodic.mode(settings),
+        "mode": periodic_mode(settings),
         "power_W": settings.power,
         "lap_time_s": settings.lap_time,
         "exists": exists,
@@ -409,45 +395,3 @@ def describe(settings: OcpSettings, result: OcpResult, exists: bool, c: Continua
         info["max_loss_scale_bracket"] = [c.scale, c.failed]
         info["max_loss_scale_at_lap_time_s"] = c.settings.lap_time
     return info
-
-
-def summary(
-    settings: OcpSettings, result: OcpResult, outcome: Outcome | None, runs: list[PassiveRun]
-) -> dict:
-    """summary.json's ``periodic``: the outcome (a warm-started run: its one solve), the entry
-    speed and the coasting comparison: u = 0 from the lap's entry state with the losses, how far
-    (in laps) and how fast the bike gets in T."""
-    if outcome is None:  # a warm-started run: its one solve
-        c = Continuation(settings, result.backend, guess_of(result), 1.0)
-        c.record(1.0, result)
-        outcome = Outcome(result, result.success, c, describe(settings, result, True, c))
-    info = dict(outcome.info)
-    s0, T, lap = float(result.x[0, 0]), result.T, settings.track.extent
-    params, track, backend = result.settings.params, settings.track, result.backend
-    info["entry_speed_m_s"] = float(dynamics.kinematics(result.x[:1], params, backend, track)
-                                    .speed[0])  # fmt: skip
-    coasting = {}
-    for run in runs:
-        traj = run.trajectory
-        at_T = [float(np.interp(T, traj.t, traj.x[:, i])) for i in range(layout.N_STATE)]
-        end = dynamics.kinematics(np.array([at_T]), params, backend, track)
-        coasting[run.label] = {
-            "l0": run.l0,
-            "laps_in_T": (at_T[0] - s0) / lap,
-            "speed_at_T_m_s": float(end.speed[0]),
-            "time_to_lap_s": run.time_to_target,
-        }
-    info["coasting"] = coasting
-    return info
-
-
-def answer(info: dict) -> str:
-    """One line: no steady lap at these losses, the largest loss scale that holds one."""
-    lo, hi = info["max_loss_scale_bracket"]
-    at = info["max_loss_scale_at_lap_time_s"]
-    return (
-        f"no steady lap at the full losses{'' if at is None else f' (lap time {at:.4g} s)'}: "
-        f"the largest loss scale that holds one is {lo:.4g} of c_rr and CdA (none found at "
-        f"{hi:.4g}); summary.json: periodic.max_loss_scale, the lap written is the one at "
-        f"{lo:.4g}"
-    )

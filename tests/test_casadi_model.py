@@ -8,7 +8,7 @@ import pytest
 
 from pumptrack import Params, layout, tracks
 from pumptrack.casadi_model import constants, external, model_functions, path_step
-from pumptrack.simulate import simulate
+from pumptrack.rollout import simulate
 from tests.conftest import needs_native
 
 #: (physical parameters, track, track parameters).

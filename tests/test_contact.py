@@ -11,7 +11,8 @@ import pytest
 
 from pumptrack import derived, dynamics, layout, ocp, solve, tracks
 from pumptrack.params import Params
-from pumptrack.simulate import simulate
+from pumptrack.problem import OcpSettings
+from pumptrack.rollout import simulate
 
 TRACKS = ("paper", "rollers", "oval", "oval-survey")
 
@@ -75,7 +76,7 @@ def test_ground_force_balances_the_momentum_change(name: str) -> None:
     track = tracks.load(name)
     params = Params()
     h = 1e-3
-    x0 = np.array(ocp.OcpSettings(track=track).initial_state)
+    x0 = np.array(OcpSettings(track=track).initial_state)
     u = 8.0 * np.sin(np.arange(400) * h * 9.0)
     traj = simulate(x0, u, h, params, track=track)
     kin = dynamics.kinematics(traj.x, params, track=track)
@@ -92,7 +93,7 @@ def test_ground_force_balances_the_momentum_change(name: str) -> None:
 
 def test_the_paper_optimum_closes_its_energy_balance() -> None:
     """Delta(K + U) = W_link over the optimum to 1e-6 relative (RK4-stage quadrature)."""
-    result = ocp.solve(ocp.OcpSettings())
+    result = ocp.solve(OcpSettings())
     s = result.settings
     d = derived.evaluate(result.t, result.x, result.u, s.h, s.params, s.track)
     change = d.energy[-1] - d.energy[0]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pumptrack import Params, dynamics, layout, tracks
-from pumptrack.simulate import simulate
+from pumptrack.rollout import simulate
 
 X = np.array([0.7, 1.1, 0.4, 0.3])
 

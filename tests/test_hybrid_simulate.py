@@ -25,8 +25,8 @@ from pumptrack.hybrid.simulator import (
     simulate,
     start_state,
 )
+from pumptrack.rollout import simulate as simulate_ground
 from pumptrack.scenarios import roller_benchmark as bench
-from pumptrack.simulate import simulate as simulate_ground
 from pumptrack.sources import REPO
 
 P = bench.PARAMS

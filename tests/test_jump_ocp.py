@@ -13,6 +13,7 @@ from pumptrack.hybrid import cli as simulate_cli
 from pumptrack.hybrid import jump_solve, jump_starts
 from pumptrack.hybrid.model import HybridModel
 from pumptrack.hybrid.simulator import FLIGHT, GROUND, LANDING
+from pumptrack.problem import OcpSettings
 from pumptrack.scenarios import roller_benchmark as bench
 
 #: Intervals of the test problem (the README's runs have the default 500).
@@ -20,14 +21,14 @@ N_TEST = 200
 
 
 @pytest.fixture(scope="module")
-def settings() -> ocp.OcpSettings:
-    return ocp.OcpSettings(objective="min-time", track=tracks.load("rollers"), params=bench.PARAMS,
+def settings() -> OcpSettings:
+    return OcpSettings(objective="min-time", track=tracks.load("rollers"), params=bench.PARAMS,
                            x0=bench.X0, l_bounds=bench.L_BOUNDS, u_bounds=bench.U_BOUNDS,
                            target=bench.TARGET, intervals=N_TEST, solver="ipopt")  # fmt: skip
 
 
 @pytest.fixture(scope="module")
-def solution(settings: ocp.OcpSettings) -> jump_solve.JumpSolution:
+def solution(settings: OcpSettings) -> jump_solve.JumpSolution:
     return jump_solve.solve_with_jumps(settings)
 
 
@@ -36,7 +37,7 @@ def _by_start(solution: jump_solve.JumpSolution, start: str) -> jump_solve.JumpS
 
 
 def test_every_sequence_optimum_keeps_its_constraints(
-    solution: jump_solve.JumpSolution, settings: ocp.OcpSettings
+    solution: jump_solve.JumpSolution, settings: OcpSettings
 ) -> None:
     """Defects <= 1e-8, N >= 0 at the ground stages, gap >= 0 at the flight stages, the
     lift-off's N falling through 0, landing on the surface from above, the target reached."""
@@ -73,7 +74,7 @@ def test_the_passive_sequence_flies_and_loses_energy_at_landing(
 
 
 def test_replay_through_the_simulator_agrees(
-    solution: jump_solve.JumpSolution, settings: ocp.OcpSettings
+    solution: jump_solve.JumpSolution, settings: OcpSettings
 ) -> None:
     """With the optimum's own steps the simulator integrates exactly what the NLP did, so T and
     the events agree to what the defects left (each <= max_defect, N of them, amplified at most
@@ -99,7 +100,7 @@ def test_replay_through_the_simulator_agrees(
 
 
 def test_optimum_beats_passive_and_matches_the_ground_only_solver(
-    solution: jump_solve.JumpSolution, settings: ocp.OcpSettings
+    solution: jump_solve.JumpSolution, settings: OcpSettings
 ) -> None:
     """Every sequence's optimum beats the passive ride (1.398 s); the optimum with flight allowed
     is no slower than the ground-only one of pumptrack.ocp (N >= 0, a different NLP), and its

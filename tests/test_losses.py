@@ -8,9 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pumptrack import derived, dynamics, layout, loss_presets, ocp, report, solve, tracks
+from pumptrack import derived, dynamics, layout, loss_presets, ocp, report_text, solve, tracks
 from pumptrack.params import Params
-from pumptrack.simulate import simulate
+from pumptrack.problem import OcpSettings
+from pumptrack.rollout import simulate
 from pumptrack.sources import generated_module
 
 LOSSY = Params(c_rr=0.015, CdA=0.5, rho=1.2)
@@ -102,7 +103,7 @@ def test_native_and_python_agree_with_losses(name: str) -> None:
 def test_energy_balance_closes_with_losses(name: str, h: float) -> None:
     """Delta(K + U) = W_link - W_rolling - W_air along a pumped run, to the integrator."""
     track = tracks.load(name)
-    s = ocp.OcpSettings(track=track, params=LOSSY)
+    s = OcpSettings(track=track, params=LOSSY)
     n = int(round(3.0 / h))
     u = 10.0 * np.sin(np.arange(n) * h * 7.0)
     traj = simulate(np.array(s.initial_state), u, h, LOSSY, track=track)
@@ -125,9 +126,9 @@ def test_lossy_optimum_closes_its_energy_balance_and_reports_losses(tmp_path: Pa
         assert run["losses"]["rolling_J"] > 0
     # the passive runs' energy check is the balance with the losses (K + U alone drops by 10s of %)
     assert max(summary["passive_energy_drift"]["max_relative"].values()) < 1e-5
-    said = report.losses_sentence(summary)
+    said = report_text.losses_sentence(summary)
     assert f"rolling resistance took {summary['losses']['rolling_J']:.0f} J" in said
-    settings = ocp.OcpSettings(T=2.0, params=Params(**loss_presets.PRESETS["asphalt"]))
+    settings = OcpSettings(T=2.0, params=Params(**loss_presets.PRESETS["asphalt"]))
     result = ocp.solve(settings)
     assert result.success
     assert result.objective == pytest.approx(summary["objective"], rel=1e-10)
@@ -137,7 +138,7 @@ def test_lossy_optimum_closes_its_energy_balance_and_reports_losses(tmp_path: Pa
     assert abs(change - books) < 1e-6 * abs(change)
     assert d.energy_residual[-1] == pytest.approx(change - books, abs=1e-9)
     # the losses cost distance: the lossless optimum over the same horizon gets further
-    lossless = ocp.solve(ocp.OcpSettings(T=2.0))
+    lossless = ocp.solve(OcpSettings(T=2.0))
     assert lossless.x[-1, 0] > result.x[-1, 0]
 
 

@@ -9,10 +9,13 @@ import math
 import numpy as np
 import pytest
 
-from pumptrack import derived, objectives, ocp, passive, solve, tracks
+from pumptrack import derived, nlp, ocp, passive, solve, tracks, trajectory
 from pumptrack.casadi_model import model_functions
-from pumptrack.ocp import OcpResult, OcpSettings
-from pumptrack.simulate import simulate
+from pumptrack.evaluation import evaluate_solution
+from pumptrack.initial_guesses import initial_guess, passive_time
+from pumptrack.nlp import OcpResult, nlpsol_options
+from pumptrack.problem import DEFAULT_N, DEFAULT_SOLVER, FAST_START, TOL, OcpSettings
+from pumptrack.rollout import simulate
 from tests.conftest import needs_native
 
 LAP = 2 * math.pi  #: one lap of the paper's track in phi
@@ -69,11 +72,11 @@ def test_free_time_optimum_beats_every_passive_run(which: str, request) -> None:
     runs = passive.runs_for(result)
     assert [r.label for r in runs] == ["l_min", "l_mid", "l_max"]
     laps = result.settings.laps or 1
-    ours = passive.lap_times(result.trajectory(), LAP)
+    ours = trajectory.lap_times(result.trajectory(), LAP)
     assert len(ours) == laps and sum(ours) == pytest.approx(result.T, rel=1e-12)
     for run in runs:
         assert run.time_to_target is not None and run.time_to_target > result.T
-        theirs = passive.lap_times(run.trajectory, LAP, laps)
+        theirs = trajectory.lap_times(run.trajectory, LAP, laps)
         assert len(theirs) == laps and sum(theirs) == pytest.approx(run.time_to_target)
     # and the optimum pumps: it uses both l bounds
     lo, hi = result.settings.l_bounds
@@ -83,7 +86,7 @@ def test_free_time_optimum_beats_every_passive_run(which: str, request) -> None:
 
 def test_the_two_laps_are_the_passive_guess_lap_times_made_faster(two_laps: OcpResult) -> None:
     """The second lap starts faster than the first (the pumping carries over)."""
-    first, second = passive.lap_times(two_laps.trajectory(), LAP)
+    first, second = trajectory.lap_times(two_laps.trajectory(), LAP)
     assert second < first < 4.3
 
 
@@ -120,7 +123,7 @@ def test_the_u_weight_trades_time_for_effort() -> None:
 def test_the_passive_guess_is_feasible_and_ends_on_the_target() -> None:
     """The guess: u = 0 from x0 over N steps of T0 / N, T0 such that s_N is the target."""
     settings = OcpSettings(objective="min-time", track=tracks.load("rollers"), intervals=200)
-    guess = ocp.initial_guess(settings)
+    guess = initial_guess(settings)
     assert np.all(guess.u == 0) and guess.T > 0
     assert guess.x[-1, 0] == pytest.approx(settings.target, abs=1e-9)
     assert settings.target == pytest.approx(settings.track.extent)  # open: the track's end
@@ -135,7 +138,7 @@ def test_a_slow_start_falls_back_to_the_distance_optimum() -> None:
         objective="min-time", track=tracks.load("rollers"), x0=(0, 2.8, 0.437, 0), target=4.0,
         intervals=150,
     )  # fmt: skip
-    assert objectives.passive_time(settings, "native") is None
+    assert passive_time(settings, "native") is None
     result = ocp.solve(settings)
     assert result.success and result.x[-1, 0] == pytest.approx(4.0, abs=1e-9)
     runs = passive.runs_for(result)
@@ -146,7 +149,7 @@ def test_a_slow_start_falls_back_to_the_distance_optimum() -> None:
 
 def test_mean_power_is_the_positive_link_work_over_time(lap: OcpResult) -> None:
     runs = passive.runs_for(lap)
-    evaluation = derived.evaluate_solution(lap, runs)
+    evaluation = evaluate_solution(lap, runs)
     mean = derived.mean_positive_power(evaluation.optimum)
     work = evaluation.optimum.work_link[-1]
     assert mean * lap.T >= work > 0  # the rider also takes energy back (P_link < 0)
@@ -187,22 +190,22 @@ def test_laps_and_targets_beyond_an_open_track_are_refused() -> None:
 
 
 def test_default_n_and_solver_follow_the_objective() -> None:
-    assert OcpSettings(objective="min-time").N == objectives.DEFAULT_N
-    assert OcpSettings(objective="laps", laps=3).N == 3 * objectives.DEFAULT_N
+    assert OcpSettings(objective="min-time").N == DEFAULT_N
+    assert OcpSettings(objective="laps", laps=3).N == 3 * DEFAULT_N
     assert OcpSettings().N == 500 and OcpSettings().solver == "ipopt"
     s = OcpSettings(objective="min-time")
-    assert s.solver == ocp.DEFAULT_SOLVER["min-time"] and s.tol == ocp.FAST_START["tol"]
+    assert s.solver == DEFAULT_SOLVER["min-time"] and s.tol == FAST_START["tol"]
     held = s.with_(min_normal_force=0.0)  # a floor on N: fatrop's default start, TOL
-    assert s.fast_start and not held.fast_start and held.tol == ocp.TOL["min-time"]
-    opts = [ocp.nlpsol_options(x, False, False, None)["fatrop"] for x in (s, held)]
-    assert opts[0]["mu_init"] == ocp.FAST_START["mu_init"] and "mu_init" not in opts[1]
+    assert s.fast_start and not held.fast_start and held.tol == TOL["min-time"]
+    opts = [nlpsol_options(x, False, False, None)["fatrop"] for x in (s, held)]
+    assert opts[0]["mu_init"] == FAST_START["mu_init"] and "mu_init" not in opts[1]
     assert OcpSettings(objective="min-time", tol=1e-9).tol == 1e-9  # a tolerance given stays
     ipopt = s.with_(solver="ipopt")  # IPOPT starts at its own 0.1: TOL (the jumps' solves too)
-    assert not ipopt.fast_start and ipopt.tol == ocp.TOL["min-time"]
-    assert "mu_init" not in ocp.nlpsol_options(ipopt, False, False, None)["ipopt"]
+    assert not ipopt.fast_start and ipopt.tol == TOL["min-time"]
+    assert "mu_init" not in nlpsol_options(ipopt, False, False, None)["ipopt"]
     back = s.with_(objective="distance")  # derived settings are derived again
     assert back.N == 500 and back.target is None and back.solver == "ipopt"
-    assert back.tol == ocp.TOL["distance"]
+    assert back.tol == TOL["distance"]
 
 
 def test_command_line_min_time_writes_the_lap(tmp_path, capsys) -> None:
@@ -273,7 +276,7 @@ def test_a_power_limit_holds_at_every_stage_of_the_fastest_lap() -> None:
     limited = {s: ocp.solve(base.with_(max_power=1500.0, solver=s)) for s in ("fatrop", "ipopt")}
     for result in limited.values():
         assert result.success and result.max_defect <= 1e-8 and result.max_path_violation == 0.0
-        d = derived.evaluate_solution(result, [])
+        d = evaluate_solution(result, [])
         peak = max(d.optimum.contact.power_link.max(), d.optimum.stage_contact.power_link.max())
         assert 1500.0 - 1e-5 <= peak <= 1500.0
         assert result.T > free.T + 0.1
@@ -293,7 +296,7 @@ def test_fatrop_keeps_the_path_limits_of_the_paper_problem() -> None:
 def test_a_default_fatrop_that_stops_hands_over_to_ipopt(monkeypatch) -> None:
     """fatrop is the default of min-time where it is faster; where it stops, IPOPT solves the
     same problem from the same guess, and the result says so. A chosen fatrop is kept."""
-    original = ocp.nlpsol_options
+    original = nlpsol_options
 
     def stopping(settings, expand, warm_start, extra):
         opts = original(settings, expand, warm_start, extra)
@@ -301,10 +304,10 @@ def test_a_default_fatrop_that_stops_hands_over_to_ipopt(monkeypatch) -> None:
             opts["fatrop"]["max_iter"] = 2
         return opts
 
-    monkeypatch.setattr(ocp, "nlpsol_options", stopping)
-    result = ocp.solve(ocp.OcpSettings(objective="min-time"))
+    monkeypatch.setattr(nlp, "nlpsol_options", stopping)
+    result = ocp.solve(OcpSettings(objective="min-time"))
     assert result.success and result.settings.solver == "ipopt"
     assert result.fallback_from is not None and result.fallback_from.startswith("fatrop: ")
     assert result.T == pytest.approx(4.195440608, rel=1e-8)
-    chosen = ocp.solve(ocp.OcpSettings(objective="min-time", solver="fatrop"))
+    chosen = ocp.solve(OcpSettings(objective="min-time", solver="fatrop"))
     assert not chosen.success and chosen.fallback_from is None

@@ -7,10 +7,11 @@ import math
 import numpy as np
 import pytest
 
-from pumptrack import ocp, passive, tracks
+from pumptrack import ocp, passive, tracks, trajectory
 from pumptrack.casadi_model import model_functions
-from pumptrack.ocp import OcpResult, OcpSettings
-from pumptrack.simulate import simulate
+from pumptrack.nlp import OcpResult, build_nlp
+from pumptrack.problem import OcpSettings
+from pumptrack.rollout import simulate
 from tests.conftest import native_available, needs_native
 
 
@@ -80,13 +81,13 @@ def test_passive_runs_never_beat_the_optimum(native: OcpResult) -> None:
 def test_time_to_reach_interpolates() -> None:
     traj = simulate([0.0, 1.0, 0.4, 0.0], np.zeros(100), 0.01)
     target = 0.5 * (traj.x[10, 0] + traj.x[11, 0])
-    assert passive.time_to_reach(traj, target) == pytest.approx(0.105, abs=1e-4)
-    assert passive.time_to_reach(traj, 1e3) is None
+    assert trajectory.time_to_reach(traj, target) == pytest.approx(0.105, abs=1e-4)
+    assert trajectory.time_to_reach(traj, 1e3) is None
 
 
 @needs_native
 def test_hessian_and_jacobian_are_native_externals() -> None:
-    nlp = ocp.build_nlp(OcpSettings(T=0.2), backend="native")
+    nlp = build_nlp(OcpSettings(T=0.2), backend="native")
     for name in ("nlp_jac_g", "nlp_hess_l"):
         used = nlp.solver.get_function(name).find_functions()
         assert {f.class_name() for f in used} <= {"External", "MXFunction", "Map"}
@@ -132,7 +133,7 @@ def test_default_initial_state_is_the_bound_midpoint() -> None:
 
 
 def test_builder_takes_settings_as_keywords() -> None:
-    nlp = ocp.build_nlp(T=0.5, q=(-50, -50, 0, 0), l_bounds=(0.3, 0.55))
+    nlp = build_nlp(T=0.5, q=(-50, -50, 0, 0), l_bounds=(0.3, 0.55))
     assert nlp.settings.N == 50 and nlp.settings.q == (-50.0, -50.0, 0.0, 0.0)
     assert nlp.lbw[2] == nlp.ubw[2] == pytest.approx(0.425)  # x0's l: the new bound midpoint
     result = ocp.solve(nlp=nlp)
@@ -143,7 +144,7 @@ def test_builder_takes_settings_as_keywords() -> None:
 
 def test_progress_is_one_line_per_iteration_and_restarts_per_solve() -> None:
     lines: list[str] = []
-    nlp = ocp.build_nlp(T=0.5, progress=lines.append)
+    nlp = build_nlp(T=0.5, progress=lines.append)
     first = ocp.solve(nlp=nlp)
     count = len(lines)
     assert count == first.iterations + 1  # iteration 0 is the initial point
@@ -155,7 +156,7 @@ def test_progress_is_one_line_per_iteration_and_restarts_per_solve() -> None:
 def test_solve_takes_settings_as_keywords_like_build_nlp() -> None:
     result = ocp.solve(T=0.5, q=(-50, -50, 0, 0))
     assert result.success and result.settings.N == 50 and result.settings.q[0] == -50.0
-    nlp = ocp.build_nlp(T=0.5)
+    nlp = build_nlp(T=0.5)
     with pytest.raises(ValueError, match="settings differ"):
         ocp.solve(nlp=nlp, T=0.6)
 
@@ -163,7 +164,7 @@ def test_solve_takes_settings_as_keywords_like_build_nlp() -> None:
 def test_a_new_track_brings_its_own_defaults() -> None:
     """solve(track=...) takes that track's [defaults]; settings given explicitly stay."""
     oval = tracks.load("oval")
-    on_oval = ocp.build_nlp(track=oval).settings
+    on_oval = build_nlp(track=oval).settings
     assert on_oval.T == 6.0 and on_oval.initial_state[1] == 1.5
-    explicit = ocp.OcpSettings(T=2.0).with_(track=oval)
+    explicit = OcpSettings(T=2.0).with_(track=oval)
     assert explicit.T == 2.0 and explicit.initial_state[1] == 1.5

@@ -10,20 +10,23 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from pumptrack import derived, layout, ocp, report, solve, tracks
+from pumptrack import derived, layout, ocp, report_text, solve, tracks
 from pumptrack.casadi_model import path_step
+from pumptrack.initial_guesses import passive_guess
+from pumptrack.nlp import OcpResult
 from pumptrack.params import Params
+from pumptrack.problem import OcpSettings
 
 N_Q = len(layout.PATH_QUANTITIES)
 
 
 @pytest.fixture(scope="module")
-def free() -> ocp.OcpResult:
+def free() -> OcpResult:
     """The paper's optimum without limits."""
-    return ocp.solve(ocp.OcpSettings())
+    return ocp.solve(OcpSettings())
 
 
-def _stage_quantities(result: ocp.OcpResult) -> derived.Derived:
+def _stage_quantities(result: OcpResult) -> derived.Derived:
     s = result.settings
     return derived.evaluate(result.t, result.x, result.u, s.h, s.params, s.track)
 
@@ -58,8 +61,9 @@ def test_native_path_derivatives_equal_casadi_ad_of_the_python_kernels(name, par
 def test_stage_quantities_are_the_contact_kernel_at_the_rk4_stages() -> None:
     """pt_path's values equal pumptrack.derived's stage evaluation (another code path)."""
     track = tracks.load("paper")
-    s = ocp.OcpSettings()
-    x, u = ocp.passive_guess(s)
+    s = OcpSettings()
+    guess = passive_guess(s)
+    x, u = guess.x, guess.u
     u = np.sin(np.arange(u.size) * 0.05) * 10
     q = np.asarray(path_step(s.params, s.h, "native", track).map(s.N)(x[:-1].T, u[None, :]))
     d = derived.evaluate(s.h * np.arange(s.N + 1), x, u, s.h, s.params, track)
@@ -74,7 +78,7 @@ def test_stage_quantities_are_the_contact_kernel_at_the_rk4_stages() -> None:
     [("max_power", 1539.0), ("min_normal_force", 1000.0), ("grip", 0.2)],
 )
 def test_each_limit_binds_and_holds_at_every_stage(free, limit: str, value: float) -> None:
-    result = ocp.solve(ocp.OcpSettings(**{limit: value}))
+    result = ocp.solve(OcpSettings(**{limit: value}))
     assert result.success and result.max_defect < 1e-8
     assert result.max_path_violation < 1e-8
     stages = _stage_quantities(result).stage_contact
@@ -94,9 +98,9 @@ def test_each_limit_binds_and_holds_at_every_stage(free, limit: str, value: floa
 
 def test_no_lift_off_keeps_the_oval_optimum_on_the_ground() -> None:
     track = tracks.load("oval")
-    free = ocp.solve(ocp.OcpSettings(track=track))
+    free = ocp.solve(OcpSettings(track=track))
     assert _stage_quantities(free).stage_contact.normal.min() < 0  # the ideal optimum lifts off
-    held = ocp.solve(ocp.OcpSettings(track=track, min_normal_force=0.0))
+    held = ocp.solve(OcpSettings(track=track, min_normal_force=0.0))
     assert held.success and held.max_path_violation < 1e-8
     assert _stage_quantities(held).stage_contact.normal.min() >= -1e-8
 
@@ -111,7 +115,7 @@ def test_limits_from_the_command_line(tmp_path: Path, capsys) -> None:
     assert summary["settings"]["max_power"] == 1500.0
     assert summary["max_path_violation"] < 1e-8
     assert summary["rider"]["power_link_max_W"] <= 1500.0 + 1e-6
-    said = report.limits_sentence(summary)
+    said = report_text.limits_sentence(summary)
     assert "N >= 0 N" in said and "P_link <= 1500 W" in said and "grip" not in said
     for argv, what in ((["--grip", "-1"], "grip"), (["--max-power", "inf"], "max_power"),
                        (["--no-lift-off", "-5"], "min_normal_force")):  # fmt: skip

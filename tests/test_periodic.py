@@ -9,12 +9,13 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from pumptrack import derived, dynamics, ocp, solve, steady, tracks
+from pumptrack import derived, dynamics, nlp, ocp, solve, steady, steady_summary, tracks
+from pumptrack.guess import Guess
 from pumptrack.integrator import STAGE_WEIGHTS, rk4_step
 from pumptrack.loss_presets import PRESETS
-from pumptrack.objectives import Guess
-from pumptrack.ocp import OcpResult, OcpSettings
+from pumptrack.nlp import OcpResult, build_nlp
 from pumptrack.params import Params
+from pumptrack.problem import OcpSettings
 from tests.test_objectives import _defects
 
 ASPHALT = Params(**PRESETS["asphalt"])
@@ -132,7 +133,7 @@ def test_coasting_from_the_entry_speed_loses_the_lap(steady_lap) -> None:
     """The passive comparison: u = 0 from the steady lap's entry state with the losses."""
     result = steady_lap.result
     runs = ocp_passive(result)
-    info = steady.summary(result.settings, result, steady_lap, runs)
+    info = steady_summary.summary(result.settings, result, steady_lap, runs)
     assert info["entry_speed_m_s"] > 0
     for run in info["coasting"].values():
         assert run["laps_in_T"] < 1.0
@@ -153,8 +154,8 @@ def test_native_and_python_backends_agree(steady_lap) -> None:
     KKT conditions of one are those of the other."""
     native = steady_lap.result
     guess = Guess(native.x, native.u, native.lam_x, native.lam_g, T=native.T, aux=native.aux)
-    nlp = ocp.build_nlp(native.settings, "python", warm_start=True)
-    python = ocp.solve(guess=guess, nlp=nlp)
+    built = build_nlp(native.settings, "python", warm_start=True)
+    python = ocp.solve(guess=guess, nlp=built)
     assert python.backend == "python" and python.success and python.iterations <= 5
     assert python.objective == pytest.approx(native.objective, rel=1e-9)
     assert np.max(np.abs(python.x - native.x)) < 1e-7
@@ -229,14 +230,14 @@ def test_the_largest_loss_scale_is_bracketed(monkeypatch) -> None:
             T=LAP_TIME, aux=np.zeros((N, 4)),
         )  # fmt: skip
 
-    monkeypatch.setattr(ocp, "solve", fake_solve)
+    monkeypatch.setattr(nlp, "solve", fake_solve)
     outcome = steady.solve(settings)
     lo, hi = outcome.info["max_loss_scale_bracket"]
     assert not outcome.exists and outcome.info["max_loss_scale"] == lo
     assert limit - 2 * steady.MIN_SCALE_STEP < lo <= limit < hi < lo + 2 * steady.MIN_SCALE_STEP
     assert 1.0 not in tried  # stalled below it: the bracket is the answer, no full solve
     assert len(outcome.info["continuation"]) == len(tried)
-    assert "the largest loss scale that holds one is" in steady.answer(outcome.info)
+    assert "the largest loss scale that holds one is" in steady_summary.answer(outcome.info)
 
 
 def test_the_implied_ground_floor_goes_with_the_objective() -> None:

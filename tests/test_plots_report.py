@@ -18,11 +18,13 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.transforms import Bbox
 
-from pumptrack import derived, passive, plots, report, results, tracks
+from pumptrack import figure_kit, figures, passive, plots, report, report_text, results, tracks
+from pumptrack.evaluation import evaluate_solution
+from pumptrack.scenarios.registry import OUTPUT_SCENARIOS, for_track
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 MIN_PNG_BYTES = 10_000
-STEMS = [spec.stem for spec in plots.figures_for(tracks.load("paper"))]
+STEMS = [spec.stem for spec in figures.figures_for(for_track(tracks.load("paper")))]
 #: The report's table rows (label prefix) and where their "ours" value lives in summary.json.
 OURS = {
     "initial bike speed": lambda s: s["speed_0"],
@@ -67,7 +69,7 @@ def _rerun(module: str, folder: Path, *args: str) -> None:
 
 
 def test_solve_with_svg_writes_every_figure_in_both_formats(solved: Path) -> None:
-    names = plots.file_names(plots.figures_for(tracks.load("paper")))
+    names = figures.file_names(figures.figures_for(for_track(tracks.load("paper"))))
     assert len(names) == 2 * len(STEMS) == len(set(names))
     missing = [n for n in names if not (solved / n).is_file()]
     assert not missing
@@ -104,7 +106,7 @@ def test_report_ours_column_equals_summary(solved: Path, summary: dict) -> None:
         if isinstance(value, str):
             assert cell == value, label
         else:
-            assert float(cell) == pytest.approx(value, abs=0.5 * 10.0**-report.DIGITS), label
+            assert float(cell) == pytest.approx(value, abs=0.5 * 10.0**-report_text.DIGITS), label
 
 
 def test_report_paper_column_equals_summary_paper(solved: Path, summary: dict) -> None:
@@ -145,10 +147,10 @@ def test_summary_settings_round_trip(solved: Path, summary: dict) -> None:
 def test_plots_module_re_renders_identical_figures(solved: Path, tmp_path: Path) -> None:
     copy = tmp_path / "copy"
     shutil.copytree(solved, copy)
-    for name in plots.file_names():
+    for name in figures.file_names(figures.figures_for(OUTPUT_SCENARIOS)):
         (copy / name).unlink()
     _rerun("pumptrack.plots", copy, "--svg")
-    for name in plots.file_names():
+    for name in figures.file_names(figures.figures_for(OUTPUT_SCENARIOS)):
         assert (copy / name).read_bytes() == (solved / name).read_bytes(), name
 
 
@@ -185,20 +187,22 @@ def _texts(fig: Figure) -> list[tuple[str, object, Bbox]]:
 
 
 @pytest.fixture(scope="module")
-def figure_data(solved: Path) -> plots.FigureData:
+def figure_data(solved: Path) -> figure_kit.FigureData:
     result = results.load_result(solved)
     runs = passive.runs_for(result)
-    return plots.FigureData(result, runs, derived.evaluate_solution(result, runs))
+    return figure_kit.FigureData(
+        result, runs, evaluate_solution(result, runs), for_track(result.settings.track)
+    )
 
 
 @pytest.mark.parametrize("stem", STEMS)
 def test_figure_texts_fit_the_canvas_and_do_not_overlap(
-    figure_data: plots.FigureData, stem: str
+    figure_data: figure_kit.FigureData, stem: str
 ) -> None:
-    """The fixed layout (plots.frame) leaves room for every label, title, tick label and
+    """The fixed layout (figure_kit.frame) leaves room for every label, title, tick label and
     legend: each lies on the canvas and clashes with none (but its own axis's tick labels)."""
-    (spec,) = [s for s in plots.figures_for(figure_data.result.settings.track) if s.stem == stem]
-    with mpl.rc_context(plots.STYLE):
+    (spec,) = [s for s in figures.figures_for(figure_data.scenarios) if s.stem == stem]
+    with mpl.rc_context(figure_kit.STYLE):
         fig = spec.draw(figure_data)
         FigureCanvasAgg(fig).draw()
         boxes = _texts(fig)

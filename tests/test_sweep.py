@@ -16,6 +16,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from pumptrack import ocp
+from pumptrack.problem import OcpSettings
 from pumptrack.sweep import plot, spec, warm
 from pumptrack.sweep.__main__ import main
 from pumptrack.sweep.points import resolve, sample_rows, settings_of
@@ -48,7 +49,7 @@ param.R = [4.0, 4.5]
     points = resolve(sweep)
     assert len(points) == 6 and [p.index for p in points] == list(range(6))
     first = settings_of(points[0].opts)
-    default = ocp.OcpSettings()
+    default = OcpSettings()
     assert first.params.m_r == 60.0 and first.track.parameters["R"] == 4.0 and first.T == 1.0
     # the upper bound is the grid's, the lower one the track's default
     assert first.l_bounds == (default.l_bounds[0], 0.5)

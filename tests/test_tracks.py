@@ -12,7 +12,8 @@ import pytest
 
 from pumptrack import dynamics, layout, ocp, passive, tracks
 from pumptrack.params import Params
-from pumptrack.simulate import simulate
+from pumptrack.problem import OcpSettings
+from pumptrack.rollout import simulate
 from pumptrack.sources import BUILTIN_TRACKS, REPO
 
 CLOSED_FORM = ("paper", "rollers", "oval")
@@ -38,7 +39,7 @@ def test_mirror_symmetric_tracks_give_mirrored_passive_runs(name: str) -> None:
     """Each built-in closed form is mirror symmetric about s = 0 (c(-s) = R c(s), n(-s) = R n(s)
     with R a reflection), so riding off backwards is the forward run mirrored: s_-(t) = -s_+(t)."""
     track = tracks.load(name)
-    x0 = np.array(ocp.OcpSettings(track=track).initial_state)
+    x0 = np.array(OcpSettings(track=track).initial_state)
     forward = simulate(x0, np.zeros(300), 0.01, track=track).x
     backward = simulate(x0 * [1, -1, 1, -1], np.zeros(300), 0.01, track=track).x
     np.testing.assert_allclose(backward[:, 0], -forward[:, 0], rtol=0, atol=1e-12)
@@ -108,8 +109,8 @@ def test_sampled_paper_track_converges_to_the_closed_form(tmp_path: Path) -> Non
 def test_sampled_paper_track_reproduces_the_optimum(tmp_path: Path) -> None:
     """With 48 samples the OCP optimum equals the closed form's to 1e-10 relative."""
     track = tracks.load(str(_sampled_paper(tmp_path, 48)))
-    ours = ocp.solve(ocp.OcpSettings(track=track))
-    ref = ocp.solve(ocp.OcpSettings())
+    ours = ocp.solve(OcpSettings(track=track))
+    ref = ocp.solve(OcpSettings())
     assert ours.success and ours.iterations == ref.iterations
     assert ours.objective == pytest.approx(ref.objective, rel=1e-10)
     assert ours.x[-1, 0] == pytest.approx(ref.x[-1, 0], rel=1e-10)
@@ -262,7 +263,7 @@ def test_survey_files_are_fresh(tmp_path: Path) -> None:
 @pytest.mark.parametrize("name", ["rollers", "oval", "oval-survey"])
 def test_python_fallback_reaches_the_native_optimum(name: str) -> None:
     """Every track works without a C compiler: CasADi SX of the generated Python and the jet."""
-    settings = ocp.OcpSettings(track=tracks.load(name), T=1.0)
+    settings = OcpSettings(track=tracks.load(name), T=1.0)
     native_result = ocp.solve(settings, backend="native")
     python_result = ocp.solve(settings, backend="python")
     assert native_result.success and python_result.success

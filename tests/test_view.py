@@ -21,7 +21,10 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from pumptrack import derived, ocp, parallel, passive, plots, solve, tracks
+from pumptrack import derived, figure_kit, figures, ocp, parallel, passive, solve, tracks
+from pumptrack.evaluation import evaluate_solution
+from pumptrack.problem import OcpSettings
+from pumptrack.scenarios.registry import OUTPUT_SCENARIOS
 from pumptrack.view import animation, browser, page, scene
 from pumptrack.view.__main__ import main as view_main
 
@@ -52,7 +55,7 @@ def _trajectory(folder: Path) -> dict[str, np.ndarray]:
 
 
 def test_default_run_writes_the_viewer_and_png_figures_only(short_run: Path) -> None:
-    names = plots.file_names(formats=("png",))
+    names = figures.file_names(figures.figures_for(OUTPUT_SCENARIOS), formats=("png",))
     assert all((short_run / n).is_file() for n in names)
     assert not list(short_run.glob("*.svg"))
     html = short_run / page.FILE
@@ -119,7 +122,7 @@ def test_flat_tracks_are_drawn_with_exaggerated_heights() -> None:
     """Rollers of 0.3 m on a straight: heights are scaled up; the paper's torus much less."""
     factors = {}
     for name in ("rollers", "paper"):
-        result = ocp.solve(ocp.OcpSettings(track=tracks.load(name)))  # the track's own T
+        result = ocp.solve(OcpSettings(track=tracks.load(name)))  # the track's own T
         s = result.settings
         optimum = derived.evaluate(result.t, result.x, result.u, s.h, s.params, s.track)
         sc = scene.build(result, optimum)
@@ -202,11 +205,11 @@ def test_delta_v_label_stays_inside_its_panel_with_a_short_horizon() -> None:
     import matplotlib as mpl
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-    result = ocp.solve(ocp.OcpSettings(T=3.0))
+    result = ocp.solve(OcpSettings(T=3.0))
     runs = passive.runs_for(result)
-    data = plots.FigureData(result, runs, derived.evaluate_solution(result, runs))
-    with mpl.rc_context(plots.STYLE):
-        fig = plots.FIGURES[0].draw(data)
+    data = figure_kit.FigureData(result, runs, evaluate_solution(result, runs))
+    with mpl.rc_context(figure_kit.STYLE):
+        fig = figures.FIGURES[0].draw(data)
         canvas = FigureCanvasAgg(fig)
         canvas.draw()
         renderer = canvas.get_renderer()
@@ -217,7 +220,7 @@ def test_delta_v_label_stays_inside_its_panel_with_a_short_horizon() -> None:
         extent = texts[0].get_window_extent(renderer)
         assert box.x0 <= extent.x0 and extent.x1 <= box.x1
         assert box.y0 <= extent.y0 and extent.y1 <= box.y1
-        track = next(s for s in plots.FIGURES if s.stem == "track").draw(data)
+        track = next(s for s in figures.FIGURES if s.stem == "track").draw(data)
         assert all(ax.name == "rectilinear" for ax in track.axes)  # no squashed 3-D axes
 
 

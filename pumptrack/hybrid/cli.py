@@ -170,6 +170,7 @@ def main(argv: list[str] | None = None) -> int:
     output.write_summary(args.out / "summary.json", summary)
     written = ["trajectory.csv", "summary.json"]
     if args.figures:
+        # lazy: matplotlib (0.5 s to import), only for a run with figures
         from pumptrack.hybrid import figure
 
         written += figure.write(args.out, model, run, tab)

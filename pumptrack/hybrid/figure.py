@@ -15,10 +15,10 @@ import matplotlib as mpl
 import numpy as np
 from matplotlib.figure import Figure
 
+from pumptrack.figure_kit import STYLE, save
 from pumptrack.hybrid.model import HybridModel
 from pumptrack.hybrid.output import RunTable
 from pumptrack.hybrid.simulator import FLIGHT, LANDING, LIFT_OFF, HybridRun
-from pumptrack.plots import STYLE, _save
 
 GROUND_COLOUR = "#1f4e79"
 FLIGHT_COLOUR = "#d95f02"
@@ -103,7 +103,7 @@ def draw(model: HybridModel, run: HybridRun, tab: RunTable) -> Figure:
 def write(out: Path, model: HybridModel, run: HybridRun, tab: RunTable) -> list[str]:
     """ride.png and ride.svg in ``out``; the names written."""
     with mpl.rc_context(STYLE):
-        return _save(draw(model, run, tab), out, "ride")
+        return save(draw(model, run, tab), out, "ride")
 
 
 #: Colours of the rides a comparison figure overlays, in order.
@@ -154,4 +154,4 @@ def write_rides(out: Path, model: HybridModel, rides: list[tuple[str, HybridRun,
                 stem: str = "rides") -> list[str]:  # fmt: skip
     """The comparison figure as ``<stem>.png`` (and .svg) in ``out``; the names written."""
     with mpl.rc_context(STYLE):
-        return _save(draw_rides(model, rides), out, stem)
+        return save(draw_rides(model, rides), out, stem)

@@ -21,7 +21,7 @@ from pumptrack.hybrid import output
 from pumptrack.hybrid.jump_solve import JumpSolution, replay, solve_with_jumps
 from pumptrack.hybrid.model import HybridModel, flight_unsupported
 from pumptrack.hybrid.simulator import H_DEFAULT, HybridRun, HybridSettings
-from pumptrack.ocp import OcpSettings
+from pumptrack.problem import OcpSettings
 
 #: Options a solve with jumps does not take, and why.
 REFUSED = {
@@ -163,6 +163,7 @@ def report(summary: dict, figures: list[str]) -> str:
 
 def _viewer(out: Path, model: HybridModel, sol: JumpSolution) -> list[str]:
     """ride.html of the optimum (skipped with a line when the viewer cannot be written)."""
+    # lazy: the viewer reads plotly's bundle, only when a ride is written
     from pumptrack.hybrid import viewer
 
     try:
@@ -196,6 +197,7 @@ def run(opts: dict, settings: OcpSettings) -> int:
     written = ["trajectory.csv", "summary.json"]
     written += _viewer(out, model, sol)
     if opts["figures"]:
+        # lazy: matplotlib (0.5 s to import), only for a run with figures
         from pumptrack.hybrid import figure
 
         rides = [("passive", sol.passive)]

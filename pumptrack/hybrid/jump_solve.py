@@ -40,7 +40,7 @@ from pumptrack.hybrid.simulator import (
     Phase,
     simulate,
 )
-from pumptrack.ocp import OcpSettings
+from pumptrack.problem import OcpSettings
 
 #: Most rounds of sequence updates.
 MAX_ROUNDS = 5

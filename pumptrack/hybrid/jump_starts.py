@@ -29,7 +29,7 @@ from pumptrack.hybrid.simulator import (
     Phase,
     simulate,
 )
-from pumptrack.ocp import OcpSettings
+from pumptrack.problem import OcpSettings
 
 #: A phase of a run shorter than this [s] does not count (a lift-off at the landing instant).
 MIN_PHASE = 1e-9

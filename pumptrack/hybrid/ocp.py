@@ -28,11 +28,12 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from pumptrack import layout, objectives, path_constraints
+from pumptrack import layout, path_constraints
 from pumptrack.arrays import FloatArray
 from pumptrack.hybrid.ocp_functions import PhaseFunctions
 from pumptrack.hybrid.simulator import FLIGHT, GROUND
-from pumptrack.ocp import OcpSettings, Progress, nlpsol_options
+from pumptrack.nlp import Progress, nlpsol_options
+from pumptrack.problem import MIN_STEP, OcpSettings
 
 #: The kinds of constraint rows.
 DEFECT, GROUND_N, FLIGHT_GAP, JUNCTION, LIFT_OFF_N = range(5)
@@ -171,7 +172,7 @@ def _bounds(settings: OcpSettings, plan: PhasePlan) -> tuple[FloatArray, FloatAr
                 xu[-1, layout.FLIGHT_DGAP] = 0.0
         if k == last:
             xl[-1, 0] = xu[-1, 0] = settings.target
-        t_min = objectives.MIN_STEP * n
+        t_min = MIN_STEP * n
         lo.append(PhaseValues(mode, xl, np.full(n, settings.u_bounds[0]), t_min))
         hi.append(PhaseValues(mode, xu, np.full(n, settings.u_bounds[1]), np.inf))
     return pack(lo), pack(hi)

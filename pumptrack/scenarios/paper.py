@@ -10,14 +10,11 @@ the track is the built-in paper track (:func:`applies`).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pumptrack.arrays import FloatArray
-
-if TYPE_CHECKING:
-    from pumptrack.tracks import Track
+from pumptrack.tracks import Track
 
 TRACK = "paper"
 #: Where the paper compares the speed gain [s] (Section III-C).

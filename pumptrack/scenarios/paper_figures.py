@@ -1,6 +1,6 @@
 """The paper's own figures: its measured ride against the optimum, and its measured a vs l''.
 
-Drawn only on the paper's track (:func:`pumptrack.plots.figures_for`).
+Drawn only on the paper's track (:mod:`pumptrack.scenarios.paper_scenario`).
 """
 
 from __future__ import annotations
@@ -10,7 +10,8 @@ import math
 import numpy as np
 from matplotlib.figure import Figure
 
-from pumptrack import experiment, plots
+from pumptrack import experiment
+from pumptrack import figure_kit as kit
 from pumptrack.arrays import FloatArray
 from pumptrack.scenarios import paper
 
@@ -25,7 +26,7 @@ def _time_at(t: FloatArray, phi: FloatArray, target: float) -> float | None:
     return float(np.interp(target, phi[k - 1 : k + 1], t[k - 1 : k + 1]))
 
 
-def _validation(d: plots.FigureData) -> Figure:
+def _validation(d: kit.FigureData) -> Figure:
     """Measured l(t) beside the optimal l(t) over the first curve, aligned at the curve entry."""
     r = d.result
     m = experiment.load_measurement()
@@ -39,9 +40,9 @@ def _validation(d: plots.FigureData) -> Figure:
     optimum = r"optimum, $\varphi \in [0, \pi]$" + (
         " (never enters: not aligned)" if t_entry is None else ""
     )
-    ax.plot(r.t[curve] - shift, r.x[curve, 2], color=plots.OPTIMUM, label=optimum)
-    ax.plot(m.t, m.l, color=plots.MEASURED, label=f"measured ({m.t[-1]:.2f} s at 100 Hz)")
-    plots.bounds_lines(ax, r.settings.l_bounds, r"$l$ bounds (min/max of the measurement)")
+    ax.plot(r.t[curve] - shift, r.x[curve, 2], color=kit.OPTIMUM, label=optimum)
+    ax.plot(m.t, m.l, color=kit.MEASURED, label=f"measured ({m.t[-1]:.2f} s at 100 Hz)")
+    kit.bounds_lines(ax, r.settings.l_bounds, r"$l$ bounds (min/max of the measurement)")
     reached = [
         (t - shift, name) for t, (_, name) in zip(times, paper.PHASES, strict=True) if t is not None
     ]
@@ -59,26 +60,26 @@ def _validation(d: plots.FigureData) -> Figure:
         r"the optimum's first pass through $\varphi = \pi/4$ = the start of the measured record",
         y=1.08,  # above the phase names on the top axis
     )
-    plots.frame(fig, top=plots.TOP + 0.42, bottom=plots.BOTTOM + plots.legend_below(fig, [ax], 2))
+    kit.frame(fig, top=kit.TOP + 0.42, bottom=kit.BOTTOM + kit.legend_below(fig, [ax], 2))
     return fig
 
 
-def _a_vs_l_ddot(d: plots.FigureData) -> Figure:
+def _a_vs_l_ddot(d: kit.FigureData) -> Figure:
     """Measured a(t) and the Savitzky-Golay l''(t) of the measured l(t)."""
     m = experiment.load_measurement()
     _, l_ddot = experiment.smoothed_derivatives(m.t, m.l)
     c = experiment.compare_a_with_l_ddot(m.t, m.l, m.a)
     fig = Figure(figsize=(7.6, 3.4))
     ax = fig.subplots()
-    ax.plot(m.t, m.a, color=plots.MEASURED, label=r"$a(t)$, measured")
+    ax.plot(m.t, m.a, color=kit.MEASURED, label=r"$a(t)$, measured")
     ax.plot(
         m.t,
         l_ddot,
-        color=plots.OPTIMUM,
+        color=kit.OPTIMUM,
         label=rf"$\ddot{{l}}(t)$ of the measured $l$, Savitzky-Golay "
         f"({experiment.SAVGOL_WINDOW_SAMPLES} samples, order {experiment.SAVGOL_POLYORDER})",
     )
-    plots.bounds_lines(ax, d.result.settings.u_bounds, r"$u$ bounds (min/max of $a$)")
+    kit.bounds_lines(ax, d.result.settings.u_bounds, r"$u$ bounds (min/max of $a$)")
     ax.set(
         xlabel="t [s]",
         ylabel="acceleration [m/s²]",
@@ -88,15 +89,15 @@ def _a_vs_l_ddot(d: plots.FigureData) -> Figure:
         rf"correlation {c.correlation:.3f}, RMS($a - \ddot{{l}}$) = "
         f"{c.rms_difference_m_per_s2:.1f} m/s²"
     )
-    plots.frame(fig, bottom=plots.BOTTOM + plots.legend_below(fig, [ax], 3, title))
+    kit.frame(fig, bottom=kit.BOTTOM + kit.legend_below(fig, [ax], 3, title))
     return fig
 
 
-FIGURES: tuple[plots.FigureSpec, ...] = (
-    plots.FigureSpec(
+FIGURES: tuple[kit.FigureSpec, ...] = (
+    kit.FigureSpec(
         "validation",
         "measured vs optimal l(t) over one curve, aligned at the curve entry phi = pi/4",
         _validation,
     ),
-    plots.FigureSpec("a_vs_l_ddot", "measured a(t) vs l''(t) of the measured l(t)", _a_vs_l_ddot),
+    kit.FigureSpec("a_vs_l_ddot", "measured a(t) vs l''(t) of the measured l(t)", _a_vs_l_ddot),
 )

@@ -1,6 +1,6 @@
 """The paper's sections of report.md: its numbers beside ours, Appendix A, the measured ride.
 
-Used by :func:`pumptrack.report.render` on the paper's track only.
+Used by the paper's scenario (:mod:`pumptrack.scenarios.paper_scenario`) on its track only.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from pumptrack import experiment
-from pumptrack.report import DIGITS, value_cell
+from pumptrack.report_text import DIGITS, value_cell
 from pumptrack.scenarios import paper
 from pumptrack.sources import GENERATED
 

@@ -13,15 +13,12 @@ on u = l'' [m/s^2] as here.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from pumptrack import layout
 from pumptrack.params import Params
-
-if TYPE_CHECKING:
-    from pumptrack.tracks import Track
+from pumptrack.tracks import Track
 
 NAME = "roller-benchmark"
 SOURCE = (

@@ -20,7 +20,7 @@ from pumptrack import __version__
 from pumptrack.sweep.cli import Parser
 from pumptrack.sweep.spec import SweepError
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # lazy: a type only here, the store's modules are imported in main()
     from pumptrack.sweep.store import Store
 
 # The rest is imported in main(): the local cluster's worker processes import this module again
@@ -61,6 +61,7 @@ def _say(line: str) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point; see the module docstring for the exit status."""
+    # lazy: the OCP, Dask and matplotlib behind these are not needed for --help or a bad spec
     from pumptrack.sweep import plot, warm
     from pumptrack.sweep.points import resolve
     from pumptrack.sweep.spec import read
@@ -99,6 +100,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _run(store: Store, opts: argparse.Namespace) -> int:
     """Connect, run, print the summary; the exit status."""
+    # lazy: as in main (Dask)
     from pumptrack.sweep.run import connect, run
 
     if len(store.stored()) == len(store.points):  # nothing to run: no cluster

@@ -27,7 +27,8 @@ def prepare(track_opts: Iterable[dict[str, Any]]) -> dict[str, Any]:
     """Load (building under the machine's lock if needed) the library and the tracks' variants.
 
     Returns whether this process compiled anything (for the tests)."""
-    from pumptrack.sweep.points import track_of  # the OCP's modules: not needed for the lock
+    # lazy: the OCP's modules are not needed to take the lock
+    from pumptrack.sweep.points import track_of
 
     root = native.cache_root()
     root.mkdir(parents=True, exist_ok=True)

@@ -22,7 +22,7 @@ import numpy as np
 import pyarrow.parquet as pq
 from matplotlib.figure import Figure
 
-from pumptrack.plots import STYLE
+from pumptrack.figure_kit import STYLE
 from pumptrack.sweep.cli import Parser
 from pumptrack.sweep.spec import SweepError
 from pumptrack.sweep.store import RESULTS, SWEEP_JSON

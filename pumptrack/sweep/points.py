@@ -19,7 +19,7 @@ from typing import Any
 
 from pumptrack import tracks
 from pumptrack.config import implausible
-from pumptrack.ocp import OcpSettings
+from pumptrack.problem import OcpSettings
 from pumptrack.solve import InputError, param_overrides, settings_from
 from pumptrack.sweep.spec import ELEMENT, Sweep, SweepError
 

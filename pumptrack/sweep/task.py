@@ -18,8 +18,11 @@ from typing import Any
 
 import numpy as np
 
-from pumptrack import derived, passive, results
-from pumptrack.ocp import WARM_START_OPTIONS, Guess, OcpResult, build_nlp, solve
+from pumptrack import passive, results
+from pumptrack.evaluation import Evaluation, evaluate_solution
+from pumptrack.guess import Guess
+from pumptrack.nlp import WARM_START_OPTIONS, OcpResult, build_nlp
+from pumptrack.ocp import solve
 from pumptrack.sweep.points import settings_of
 
 #: IPOPT options for a start from a neighbour's solution and multipliers: that point is near,
@@ -75,7 +78,7 @@ def _guess(opts: dict, settings, neighbour: dict | None) -> tuple[Guess | None, 
     return None, None
 
 
-def _trajectory_csv(result: OcpResult, evaluation: derived.Evaluation) -> str:
+def _trajectory_csv(result: OcpResult, evaluation: Evaluation) -> str:
     """The point's trajectory.csv, written by the same code as a solve's."""
     with tempfile.TemporaryDirectory(prefix="pumptrack-point-") as tmp:
         path = Path(tmp) / "trajectory.csv"
@@ -106,7 +109,7 @@ def solve_point(
         nlp = build_nlp(settings, opts.get("backend", "native"), warm_start=has_duals)
     result = solve(settings, guess=guess, nlp=nlp)
     runs = passive.runs_for(result)
-    evaluation = derived.evaluate_solution(result, runs)
+    evaluation = evaluate_solution(result, runs)
     summary = results.summarize(result, runs, evaluation)
     for key in NOT_IN_ROW:
         summary.pop(key, None)

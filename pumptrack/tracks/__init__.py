@@ -106,7 +106,7 @@ def load(
         return track
     code = build.builtin_code(spec) or build.cached_user_code(spec)
     if code is None:  # first use: check the expressions before deriving anything
-        from pumptrack.tracks import symbolic  # SymPy: only to derive a new track's jet
+        from pumptrack.tracks import symbolic  # lazy: SymPy, only to derive a new track's jet
 
         symbolic.check(spec, values)
         code = build.user_code(spec, say)

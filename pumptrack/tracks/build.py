@@ -73,7 +73,7 @@ def cached_user_code(spec: TrackSpec) -> JetCode | None:
 
 def user_code(spec: TrackSpec, say=None) -> JetCode:
     """Generate (or find cached) the jet code of a user's closed-form track."""
-    from pumptrack.tracks import jets, symbolic  # SymPy: only to derive a new track's jet
+    from pumptrack.tracks import jets, symbolic  # lazy: SymPy, only to derive a new track's jet
 
     digest, ident, folder, files = _files(spec)
     if not all(p.is_file() for p in files.values()):

@@ -11,7 +11,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from pumptrack import derived
-from pumptrack.ocp import OcpResult
+from pumptrack.nlp import OcpResult
 from pumptrack.view import page
 from pumptrack.view.scene import Scene, build
 
@@ -39,6 +39,7 @@ def write(
     page.write(out / page.FILE, sc, result.h, heading(sc))
     names = [page.FILE]
     if animations:
+        # lazy: matplotlib and ffmpeg, only for an animation
         from pumptrack.view import animation
 
         for fmt in animations:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pumptrack import derived, layout
-from pumptrack.ocp import OcpResult
+from pumptrack.nlp import OcpResult
 from pumptrack.tracks import Track
 
 #: Half width of the drawn track surface either side of the bike's line [m].

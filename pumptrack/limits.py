@@ -1,0 +1,44 @@
+"""The path limits a problem may set, validated: the ground's floor on N, the grip, the rider's
+power (which the transcription enforces at every RK4 stage, :mod:`pumptrack.path_constraints`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class PathLimits:
+    """Which constraints are on (None: off), SI units."""
+
+    min_normal_force: float | None = None  #: N_min [N]
+    grip: float | None = None  #: friction coefficient mu [-]
+    max_power: float | None = None  #: P_max [W]
+
+    def __post_init__(self) -> None:
+        checks = (
+            ("min_normal_force", "N", lambda v: v >= 0, "zero or positive"),
+            ("grip", "-", lambda v: v > 0, "positive"),
+            ("max_power", "W", lambda v: v > 0, "positive"),
+        )
+        for name, unit, ok, what in checks:
+            value = getattr(self, name)
+            if value is None:
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ValueError(f"{name} must be a number [{unit}], got {value!r}")
+            if not (math.isfinite(value) and ok(value)):
+                raise ValueError(f"{name} must be {what} and finite [{unit}], got {value!r}")
+            object.__setattr__(self, name, float(value))
+
+    @property
+    def active(self) -> bool:
+        return any(v is not None for v in (self.min_normal_force, self.grip, self.max_power))
+
+    @property
+    def normal_floor(self) -> float | None:
+        """The lower bound on N: N_min, or 0 when only the grip is limited."""
+        if self.min_normal_force is not None:
+            return self.min_normal_force
+        return 0.0 if self.grip is not None else None

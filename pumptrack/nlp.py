@@ -1,0 +1,393 @@
+"""The transcription: the settings' optimal control problem (:mod:`pumptrack.problem`) as one
+multiple-shooting NLP, its solver, and the result of a solve.
+
+::
+
+    distance (the paper's):  min  int_0^T q^T x + u^2 dt
+    min-time, laps:          min  T + w_u int_0^T u^2 dt   s.t.  s(T) = s_target, T free
+    both s.t.  x' = f(x, u),  x(0) = x0,  l_min <= l <= l_max,  u_min <= u <= u_max
+               [contact and power limits, pumptrack.path_constraints]
+
+with x = (s, s', l, l') in the track's coordinate.
+
+Discretisation: N intervals (distance: N = T / h; free time: N given, h = T / N), u piecewise
+constant, one RK4 step per interval (the paper's integrator), and the continuity defects
+x_{k+1} - F(x_k, u_k) = 0 as equality constraints; the objectives' costs are in
+:mod:`pumptrack.objectives`, the variable order of each solver in :mod:`pumptrack.shooting`.
+With ``backend="native"`` every evaluation of the dynamics and its first and second derivatives
+(in the step too, for free time) in the solver's loop is the native library's code. The solver
+is IPOPT (MUMPS) or fatrop (a Riccati recursion over the stages).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from pumptrack import layout, objectives, path_constraints, periodic, shooting
+from pumptrack.arrays import FloatArray, IntArray
+from pumptrack.casadi_model import model_functions, path_step
+from pumptrack.guess import Guess
+from pumptrack.problem import FAST_START, OcpSettings
+from pumptrack.trajectory import Trajectory
+
+#: IPOPT options for a restart from a converged primal-dual point: start near the central path
+#: (tiny barrier parameter) and keep the point where it is. From the paper's optimum and its
+#: multipliers IPOPT then takes 1 iteration instead of 25.
+WARM_START_OPTIONS = {
+    "warm_start_init_point": "yes",
+    "mu_init": 1e-9,
+    "warm_start_bound_push": 1e-12,
+    "warm_start_bound_frac": 1e-12,
+    "warm_start_slack_bound_push": 1e-12,
+    "warm_start_slack_bound_frac": 1e-12,
+    "warm_start_mult_bound_push": 1e-12,
+}
+#: fatrop relaxes every bound by ``1e-8 max(1, |b|)`` (as IPOPT's bound_relax_factor, which fatrop
+#: does not expose), of the variables and of the inequality constraints: its bounds are tightened
+#: by that much so that its optimum keeps the bounds as given (IPOPT: honor_original_bounds).
+FATROP_BOUND_RELAX = 1e-8
+#: CasADi's per-function timing statistics of an nlpsol.
+NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
+
+
+class Progress(ca.Callback):
+    """IPOPT iteration callback: one line per iteration (objective, largest defect)."""
+
+    def __init__(self, nx: int, ng: int, report: Callable[[str], None]) -> None:
+        ca.Callback.__init__(self)
+        self.nx, self.ng, self.report = nx, ng, report
+        self.restart()
+        self.construct("progress", {})
+
+    def restart(self) -> None:
+        """Count iterations and time from here (called before each solve)."""
+        self.iteration = 0
+        self.start = time.perf_counter()
+
+    def get_n_in(self) -> int:
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i: int) -> str:
+        return "ret"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        name = ca.nlpsol_out(i)
+        sizes = {"f": 1, "x": self.nx, "lam_x": self.nx, "g": self.ng, "lam_g": self.ng}
+        return ca.Sparsity.dense(sizes[name], 1) if name in sizes else ca.Sparsity(0, 0)
+
+    def eval(self, arg):  # noqa: D102 - CasADi callback protocol
+        f = float(arg[ca.nlpsol_out().index("f")])
+        g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
+        defect = float(np.max(np.abs(g))) if g.size else 0.0
+        elapsed = time.perf_counter() - self.start
+        self.report(
+            f"iter {self.iteration:4d}  objective {f:14.6f}  max defect {defect:9.2e}  "
+            f"{elapsed:6.2f} s"
+        )
+        self.iteration += 1
+        return [0]
+
+
+@dataclass(frozen=True)
+class Nlp:
+    """A built solver and what is needed to call it and read its solution."""
+
+    solver: ca.Function
+    lbw: FloatArray
+    ubw: FloatArray
+    lbg: FloatArray  #: bounds of g = (continuity defects, path constraints, end constraints)
+    ubg: FloatArray
+    settings: OcpSettings
+    backend: str
+    build_seconds: float
+    stages: shooting.Stages  #: where states, inputs and T lie in the decision vector
+    #: what each row of g is: shooting.DEFECT, PATH or END (continuity, path constraint, end)
+    row_kinds: IntArray
+    #: the progress callback; held here because CasADi keeps only a weak reference to it
+    callback: Progress | None = None
+
+    def pack(self, guess: Guess) -> FloatArray:
+        """Decision vector w of a guess, with what its objective adds."""
+        objective = objective_of(self.settings)
+        guess = objective.complete(guess, self.backend)
+        p = objective.stage_parameters(guess)
+        return self.stages.pack(guess.x, guess.u, p, guess.aux)
+
+    def solver_bounds(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """lbx, ubx, lbg, ubg as the solver gets them (fatrop's tightened, :func:`_tightened`);
+        the Nlp's own are the problem's."""
+        if self.settings.solver != "fatrop":
+            return self.lbw, self.ubw, self.lbg, self.ubg
+        return (*_tightened(self.lbw, self.ubw), *_tightened(self.lbg, self.ubg))
+
+    def unpack(self, w: FloatArray) -> tuple[FloatArray, FloatArray, float]:
+        """States (N+1, 4), inputs (N,) and the horizon T [s] of a decision vector."""
+        x, u, p = self.stages.unpack(w)
+        return x, u, float(p[0]) if p.size else self.settings.T
+
+
+def nlpsol_options(
+    settings: OcpSettings, expand: bool, warm_start: bool, extra: dict | None
+) -> dict:
+    """nlpsol options of the chosen solver; ``extra`` merged in (its solver entries too)."""
+    name = settings.solver
+    opts: dict = {"expand": bool(expand), "print_time": False}
+    if name == "ipopt":
+        opts["ipopt"] = {
+            "print_level": 0,
+            "sb": "yes",
+            "tol": settings.tol,
+            "constr_viol_tol": settings.constr_viol_tol,
+            "max_iter": settings.max_iter,
+            "hessian_approximation": settings.hessian,
+            # IPOPT relaxes bounds by 1e-8 internally; report a point inside the real ones.
+            "honor_original_bounds": "yes",
+            **(WARM_START_OPTIONS if warm_start else {}),
+        }
+    else:
+        opts["fatrop"] = {
+            "print_level": 0,
+            "tol": settings.tol,
+            "constr_viol_tol": settings.constr_viol_tol,
+            "max_iter": settings.max_iter,
+        }
+        if settings.fast_start:
+            opts["fatrop"]["mu_init"] = FAST_START["mu_init"]
+        opts["structure_detection"] = "auto"
+    for key, value in (extra or {}).items():
+        opts[key] = {**opts[key], **value} if key == name else value
+    return opts
+
+
+def _bounds(settings: OcpSettings, objective: objectives.Objective, st: shooting.Stages):
+    """Bounds of the decision vector: l and u bounds, the fixed start, the parameters'."""
+    n = settings.N
+    lbx = np.full((n + 1, layout.N_STATE), -np.inf)
+    ubx = np.full((n + 1, layout.N_STATE), np.inf)
+    lbx[:, layout.STATE_L], ubx[:, layout.STATE_L] = settings.l_bounds
+    fixed = np.array(objective.fixed_start())
+    lbx[0, fixed] = ubx[0, fixed] = np.array(settings.initial_state)[fixed]
+    lbp, ubp = objective.parameter_bounds()
+    lba, uba = (np.tile(b, (n, 1)) for b in objective.auxiliary_bounds())
+    lbw = st.pack(lbx, np.full(n, settings.u_bounds[0]), lbp, lba)
+    ubw = st.pack(ubx, np.full(n, settings.u_bounds[1]), ubp, uba)
+    return lbw, ubw
+
+
+def _tightened(lower: FloatArray, upper: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """fatrop's bounds: every finite bound of a range that is not a point moved inwards by
+    FATROP_BOUND_RELAX max(1, |b|), the relaxation fatrop applies."""
+    free = lower < upper  # fixed variables and equality constraints stay as they are
+    out = []
+    for bound, sign in ((lower, 1.0), (upper, -1.0)):
+        b = bound.copy()
+        tighten = free & np.isfinite(b)
+        b[tighten] += sign * FATROP_BOUND_RELAX * np.maximum(1.0, np.abs(b[tighten]))
+        out.append(b)
+    return out[0], out[1]
+
+
+def build_nlp(
+    settings: OcpSettings | None = None,
+    backend: str = "native",
+    progress: Callable[[str], None] | None = None,
+    expand: bool = False,
+    solver_options: dict | None = None,
+    warm_start: bool = False,
+    **overrides: Any,
+) -> Nlp:
+    """Build the multiple-shooting NLP of the settings' objective and its solver.
+
+    Any OcpSettings field can be given as a keyword (``build_nlp(T=3.0, q=(-50, -50, 0, 0))``);
+    it overrides ``settings`` (default: the paper's).
+
+    ``expand`` (SX expansion of the MX graph) defaults to False: on the Python backend the
+    expanded graph takes ~5 s to build for a faster solve, and external functions (the native
+    backend) cannot be expanded at all. ``solver_options`` are merged into the nlpsol options
+    (e.g. CasADi's ``jit``), "ipopt" or "fatrop" entries included. fatrop reports no
+    per-iteration ``progress`` through CasADi.
+    """
+    settings = settings or OcpSettings()
+    if overrides:
+        settings = settings.with_(**overrides)
+    start = time.perf_counter()
+    model = model_functions(settings.params, settings.h, backend, settings.track)
+    objective = objective_of(settings)
+    n = settings.N
+    st = shooting.stages(n, objective.n_p, settings.solver == "fatrop", objective.n_a)
+    steps = objective.steps(st)
+    if steps is None:
+        x_next = model.horizon(n)(st.X[:, :n], st.U)
+    else:
+        x_next = model.horizon_dt(n)(st.X[:, :n], st.U, steps)
+    quantities = None
+    if settings.limits.active or objective.needs_path:
+        free = steps is not None
+        path = path_step(settings.params, settings.h, backend, settings.track, free=free)
+        quantities = path_constraints.stage_quantities(path, st.X, st.U, steps)
+    limits = path_constraints.limit_rows(settings.limits, quantities)
+    if quantities is not None:
+        limits += objective.path_rows(st, quantities)
+    g_main, lbg_main, ubg_main, kinds = st.constraints(x_next, limits, objective.carried(st))
+    g, lbg, ubg, kind = [g_main], [lbg_main], [ubg_main], [kinds]
+    end = objective.end(st)
+    if end is not None:
+        g.append(end[0])
+        lbg.append(end[1])
+        ubg.append(end[2])
+        kind.append(np.full(end[1].shape[0], shooting.END))
+    g_all = ca.vertcat(*g)
+    lbg_all, ubg_all = np.concatenate(lbg), np.concatenate(ubg)
+    lbw, ubw = _bounds(settings, objective, st)
+    opts = nlpsol_options(settings, expand, warm_start, solver_options)
+    if settings.solver == "fatrop":
+        opts["equality"] = [bool(v) for v in lbg_all == ubg_all]
+    callback = None
+    if progress is not None and settings.solver == "ipopt":
+        callback = Progress(st.w.shape[0], g_all.shape[0], progress)
+        opts["iteration_callback"] = callback
+    nlp = {"x": st.w, "f": objective.cost(st), "g": g_all}
+    solver = ca.nlpsol("pumptrack_ocp", settings.solver, nlp, opts)
+    return Nlp(
+        solver=solver,
+        lbw=lbw,
+        ubw=ubw,
+        lbg=lbg_all,
+        ubg=ubg_all,
+        settings=settings,
+        backend=model.backend,
+        build_seconds=time.perf_counter() - start,
+        stages=st,
+        row_kinds=np.concatenate(kind),
+        callback=callback,
+    )
+
+
+@dataclass(frozen=True)
+class OcpResult:
+    """The solution (or the last iterate of a failed solve) and the solver's account of it."""
+
+    t: FloatArray  #: (N+1,) [s]
+    x: FloatArray  #: (N+1, 4) states
+    u: FloatArray  #: (N,) inputs [m/s^2]
+    objective: float
+    status: str  #: the solver's return status, e.g. "Solve_Succeeded"
+    success: bool
+    iterations: int
+    solve_seconds: float  #: wall time of the solver call
+    build_seconds: float  #: wall time of building the NLP and solver
+    backend: str
+    max_defect: float  #: largest continuity defect ``|x_{k+1} - F(x_k, u_k)|``
+    #: largest violation of a path constraint (0 when none is on or all hold)
+    max_path_violation: float
+    #: wall time [s] per NLP function (CasADi's t_wall_*) and the solver's name: the rest
+    timings: dict[str, float]
+    settings: OcpSettings
+    lam_x: FloatArray | None = None  #: the solver's bound multipliers at the solution
+    lam_g: FloatArray | None = None  #: the solver's constraint multipliers at the solution
+    aux: FloatArray | None = None  #: the objective's auxiliary controls (N, n_a), if any
+    #: why this is IPOPT's solve although the default solver was fatrop (its status), or None
+    fallback_from: str | None = None
+
+    @property
+    def T(self) -> float:
+        """The horizon [s]: the settings' for distance, the optimum's for free time."""
+        return float(self.t[-1]) if self.settings.free_time else self.settings.T
+
+    @property
+    def h(self) -> float:
+        """The RK4 step [s]: the settings' for distance, T / N for free time."""
+        return self.T / self.settings.N if self.settings.free_time else self.settings.h
+
+    def trajectory(self) -> Trajectory:
+        """The solution as a trajectory (states on the grid, inputs held over each step)."""
+        return Trajectory(t=self.t, x=self.x, u=self.u)
+
+
+def _timings(stats: dict, solve_seconds: float, solver: str) -> dict[str, float]:
+    """Time in each NLP function, and the remainder: the solver itself (linear algebra, logic)."""
+    spent = {k: float(stats.get(f"t_wall_{k}", 0.0)) for k in NLP_FUNCTIONS}
+    callback = float(stats.get("t_wall_callback_fun", 0.0))
+    spent[solver] = max(0.0, solve_seconds - sum(spent.values()) - callback)
+    return spent
+
+
+def _status(stats: dict, solver: str) -> str:
+    """IPOPT's return status; fatrop's success as IPOPT's name, else its return flag."""
+    if solver == "ipopt" or stats["success"]:
+        return "Solve_Succeeded" if solver != "ipopt" else str(stats["return_status"])
+    flag = stats.get("fatrop", {}).get("return_flag")
+    return f"{stats.get('unified_return_status', 'failed')} (fatrop return flag {flag})"
+
+
+def objective_of(settings: OcpSettings) -> objectives.Objective:
+    """The transcription of the settings' objective."""
+    if settings.objective == "periodic":
+        return periodic.Periodic(settings)
+    return objectives.FreeTime(settings) if settings.free_time else objectives.Objective(settings)
+
+
+def solve(
+    settings: OcpSettings,
+    backend: str,
+    guess: Guess,
+    progress: Callable[[str], None] | None = None,
+    nlp: Nlp | None = None,
+) -> OcpResult:
+    """One solve of the settings' NLP (built unless ``nlp`` is given) from ``guess``: no default
+    guess, no fallback (those are :func:`pumptrack.ocp.solve`'s)."""
+    if nlp is not None and settings != nlp.settings:
+        raise ValueError("solve: settings differ from the prebuilt nlp's settings")
+    return solve_from(nlp or build_nlp(settings, backend, progress), guess)
+
+
+def solve_from(nlp: Nlp, guess: Guess) -> OcpResult:
+    """One call of the NLP's solver from the guess."""
+    settings = nlp.settings
+    lbx, ubx, lbg, ubg = nlp.solver_bounds()
+    w0 = np.clip(nlp.pack(guess), lbx, ubx)
+    duals = {}
+    if guess.lam_x is not None and guess.lam_g is not None:
+        duals = {"lam_x0": guess.lam_x, "lam_g0": guess.lam_g}
+    if nlp.callback is not None:
+        nlp.callback.restart()
+    start = time.perf_counter()
+    sol = nlp.solver(x0=w0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **duals)
+    seconds = time.perf_counter() - start
+    stats = nlp.solver.stats()
+    x, u, T = nlp.unpack(np.asarray(sol["x"]))
+    aux = nlp.stages.unpack_stages(np.asarray(sol["x"]))[1] if nlp.stages.n_a else None
+    g = np.asarray(sol["g"]).ravel()
+    h = T / settings.N if settings.free_time else settings.h
+    defects, path = nlp.row_kinds == shooting.DEFECT, nlp.row_kinds == shooting.PATH
+    return OcpResult(
+        t=h * np.arange(settings.N + 1, dtype=np.float64),
+        x=x,
+        u=u,
+        objective=float(sol["f"]),
+        status=_status(stats, settings.solver),
+        success=bool(stats["success"]),
+        iterations=int(stats["iter_count"]),
+        solve_seconds=seconds,
+        build_seconds=nlp.build_seconds,
+        backend=nlp.backend,
+        max_defect=float(np.max(np.abs(g[defects]), initial=0.0)),
+        max_path_violation=float(np.max(np.maximum(nlp.lbg - g, g - nlp.ubg)[path], initial=0.0)),
+        timings=_timings(stats, seconds, settings.solver),
+        settings=settings,
+        lam_x=np.asarray(sol["lam_x"]).ravel(),
+        lam_g=np.asarray(sol["lam_g"]).ravel(),
+        aux=aux,
+    )
