@@ -14,7 +14,7 @@ help:
 	@echo "make docs            docs/results/ (the paper), docs/tracks/oval/ (and its periodic/), docs/jumps/ (and its optimum/): reports, summaries, PNGs; docs/viewer.png"
 	@echo "make docs-periodic   only docs/tracks/oval/periodic/ (a steady lap of the oval at 150 W)"
 	@echo "make api             the API reference from the docstrings (Sphinx) into build/api/"
-	@echo "make bench           benchmarks into bench/results.json and bench/results.md"
+	@echo "make bench           benchmarks (python -m bench, a repository tool like derive/) into bench/results.json and bench/results.md"
 	@echo "make lint            ruff, then mypy"
 
 derive:
@@ -69,7 +69,7 @@ api:
 	@echo "wrote build/api/index.html"
 
 bench:
-	$(PYTHON) -m pumptrack.bench
+	$(PYTHON) -m bench
 
 lint:
 	$(PYTHON) -m ruff check .

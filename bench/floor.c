@@ -4,7 +4,7 @@
  * unless the rider direction is unit) and then the generic mechanics kernel; the budget is the
  * sum of their operation counts (generated/pumptrack_model_ops.json).
  *
- * pumptrack/bench/floor.py compiles this file with pumptrack.native_build.COMPILE_ARGS and the
+ * bench/floor.py compiles this file with pumptrack.native_build.COMPILE_ARGS and the
  * counts as macros, per point:
  *   FLOOR_SINCOS  sin/cos pairs on one argument each (gcc merges a pair into one sincos call,
  *                 as it does in the generated jets, which take sin and cos of one angle)

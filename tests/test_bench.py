@@ -15,16 +15,16 @@ from pathlib import Path
 
 import pytest
 
+from bench.dynamics_speed import operation_counts
+from bench.floor import executed_parts, floor_macros, summed_ops
+from bench.markdown import markdown
+from bench.notes import notes
+from bench.ocp_solves import versus_previous
+from bench.plan import OTHER_TRACKS, plan_for
+from bench.previous import PREVIOUS_RUN
+from bench.targets import targets
+from bench.tracks_bench import USER_TRACK_NAME, user_track_file
 from pumptrack import native
-from pumptrack.bench.dynamics_speed import operation_counts
-from pumptrack.bench.floor import executed_parts, floor_macros, summed_ops
-from pumptrack.bench.markdown import markdown
-from pumptrack.bench.notes import notes
-from pumptrack.bench.ocp_solves import versus_previous
-from pumptrack.bench.plan import OTHER_TRACKS, plan_for
-from pumptrack.bench.previous import PREVIOUS_RUN
-from pumptrack.bench.targets import targets
-from pumptrack.bench.tracks_bench import USER_TRACK_NAME, user_track_file
 from pumptrack.sources import BUILTIN_TRACKS
 from pumptrack.tracks import spec_of
 
@@ -56,12 +56,12 @@ TRACK_TARGETS = (
 
 @pytest.fixture(scope="module")
 def out(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The folder written by ``python -m pumptrack.bench --quick``."""
+    """The folder written by ``python -m bench --quick``."""
     if native.library() is None:
         pytest.skip("needs the native library")
     folder = tmp_path_factory.mktemp("bench")
     subprocess.run(
-        [sys.executable, "-m", "pumptrack.bench", "--quick", "--out", str(folder)],
+        [sys.executable, "-m", "bench", "--quick", "--out", str(folder)],
         cwd=REPO,
         check=True,
         capture_output=True,
@@ -266,7 +266,7 @@ def test_user_track_file_needs_the_name_line(
     builtin = tmp_path / "builtin"
     builtin.mkdir()
     (builtin / "odd.toml").write_text('name = "other"\n', encoding="utf-8")
-    monkeypatch.setattr("pumptrack.bench.tracks_bench.BUILTIN_TRACKS", builtin)
+    monkeypatch.setattr("bench.tracks_bench.BUILTIN_TRACKS", builtin)
     with pytest.raises(ValueError, match="rename"):
         user_track_file(tmp_path, builtin="odd")
 

@@ -12,8 +12,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from bench.paths import REPO
 from pumptrack import native
-from pumptrack.sources import REPO
 
 
 def cpu_model() -> str:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import contextlib
 from dataclasses import dataclass
 
-from pumptrack.bench.plan import Plan
+from bench.plan import Plan
 from pumptrack.ocp import Nlp, OcpSettings, build_nlp
 
 OCP_BASELINE = "sx_vm"

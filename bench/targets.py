@@ -2,15 +2,15 @@
 
 from __future__ import annotations
 
-from pumptrack.bench.dynamics_speed import DYNAMICS_KERNEL
-from pumptrack.bench.objectives_bench import (
+from bench.dynamics_speed import DYNAMICS_KERNEL
+from bench.objectives_bench import (
     PAPER_RATIO_LIMIT,
     SAME_RTOL,
     TRACK_LIMIT_S,
     default_entry,
 )
-from pumptrack.bench.ocp_contenders import OCP_BASELINE
-from pumptrack.bench.previous import PAPER_RTOL
+from bench.ocp_contenders import OCP_BASELINE
+from bench.previous import PAPER_RTOL
 from pumptrack.ocp import DEFAULT_SOLVER
 
 #: the issue's limits (issue 9, "Tracks as data"): a new track's first run, what a cached one

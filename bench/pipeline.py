@@ -9,9 +9,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from pumptrack.bench.plan import Plan
-from pumptrack.bench.timing import Run, alternate, stat
-from pumptrack.sources import REPO
+from bench.paths import REPO
+from bench.plan import Plan
+from bench.timing import Run, alternate, stat
 
 
 def run_child(

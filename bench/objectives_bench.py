@@ -14,8 +14,8 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
-from pumptrack.bench.plan import Plan
-from pumptrack.bench.timing import Run, alternate, stat
+from bench.plan import Plan
+from bench.timing import Run, alternate, stat
 from pumptrack.ocp import DEFAULT_SOLVER, NLP_FUNCTIONS, OcpSettings, build_nlp, initial_guess
 from pumptrack.ocp import solve as solve_ocp
 from pumptrack.tracks import load

@@ -1,4 +1,4 @@
-"""``python -m pumptrack.bench``: the native path against CasADi's own evaluators, same problem.
+"""``python -m bench``: the native path against CasADi's own evaluators, same problem.
 
 Ten benchmarks (issues 6, 9, 11, 12, 13 and 14 and the OCP limits), written to
 ``OUT/results.json`` and ``OUT/results.md``:
@@ -40,21 +40,21 @@ import sys
 import tempfile
 from pathlib import Path
 
-from pumptrack.bench.dynamics_speed import dynamics_bench
-from pumptrack.bench.figures_bench import figures_bench
-from pumptrack.bench.jumps_bench import jumps_bench
-from pumptrack.bench.limits_bench import limits_bench
-from pumptrack.bench.machine import machine
-from pumptrack.bench.markdown import markdown
-from pumptrack.bench.notes import notes
-from pumptrack.bench.objectives_bench import objectives_bench
-from pumptrack.bench.ocp_solves import ocp_bench
-from pumptrack.bench.pipeline import pipeline_bench
-from pumptrack.bench.plan import Plan, plan_for
-from pumptrack.bench.sweep_bench import sweep_bench
-from pumptrack.bench.targets import targets
-from pumptrack.bench.tracks_bench import tracks_bench
-from pumptrack.sources import REPO
+from bench.dynamics_speed import dynamics_bench
+from bench.figures_bench import figures_bench
+from bench.jumps_bench import jumps_bench
+from bench.limits_bench import limits_bench
+from bench.machine import machine
+from bench.markdown import markdown
+from bench.notes import notes
+from bench.objectives_bench import objectives_bench
+from bench.ocp_solves import ocp_bench
+from bench.paths import BENCH
+from bench.pipeline import pipeline_bench
+from bench.plan import Plan, plan_for
+from bench.sweep_bench import sweep_bench
+from bench.targets import targets
+from bench.tracks_bench import tracks_bench
 
 #: The benchmarks by name, in the order of a full run; the ones --only can run alone.
 BENCHMARKS = ("ocp", "dynamics", "pipeline", "tracks", "limits", "figures", "sweep", "objectives",
@@ -104,11 +104,11 @@ def run(plan: Plan, only: str | None = None) -> dict:
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmarks and write results.json and results.md."""
     p = argparse.ArgumentParser(
-        prog="python -m pumptrack.bench", description=__doc__.split("\n")[0]
+        prog="python -m bench", description=__doc__.split("\n")[0]
     )
     p.add_argument("--quick", action="store_true", help="tiny sizes, one repeat (for the test)")
     p.add_argument("--repeats", type=int, help="runs per contender (default: 7; --quick: 1)")
-    p.add_argument("--out", type=Path, default=REPO / "bench", help="output folder")
+    p.add_argument("--out", type=Path, default=BENCH, help="output folder")
     p.add_argument("--only", choices=ALONE, help="run this benchmark alone")
     args = p.parse_args(argv)
     if args.repeats is not None and args.repeats < 1:

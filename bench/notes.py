@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from pumptrack.bench.dynamics_speed import DYNAMICS_KERNEL
-from pumptrack.bench.ocp_contenders import OCP_BASELINE
-from pumptrack.bench.previous import PREVIOUS_RUN
-from pumptrack.bench.targets import med, overlaps
+from bench.dynamics_speed import DYNAMICS_KERNEL
+from bench.ocp_contenders import OCP_BASELINE
+from bench.previous import PREVIOUS_RUN
+from bench.targets import med, overlaps
 
 
 def per_interval_us(c: dict, fn: str, calls: str, n: int) -> float:

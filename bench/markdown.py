@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from pumptrack.bench.sweep_bench import WARM_AXES
-from pumptrack.bench.timing import Stat
+from bench.sweep_bench import WARM_AXES
+from bench.timing import Stat
 
 
 def fmt(s: Stat, unit: str = "") -> str:

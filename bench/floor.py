@@ -18,13 +18,14 @@ from pathlib import Path
 
 import numpy as np
 
+from bench.paths import BENCH
+from bench.timing import Stat
 from pumptrack import layout, native
-from pumptrack.bench.timing import Stat
 from pumptrack.native_build import COMPILE_ARGS
-from pumptrack.sources import GENERATED, REPO, load_module
+from pumptrack.sources import GENERATED, load_module
 from pumptrack.tracks.build import track_id
 
-FLOOR_SOURCE = REPO / "bench" / "floor.c"
+FLOOR_SOURCE = BENCH / "floor.c"
 FLOOR_KERNELS = ("rhs_jac", "rhs")
 #: the track whose per-point operations the floors count (the dynamics benchmark's track)
 FLOOR_TRACK = "paper"

@@ -15,9 +15,9 @@ from __future__ import annotations
 
 import time
 
+from bench.plan import Plan
+from bench.timing import Run, alternate, stat
 from pumptrack import ocp
-from pumptrack.bench.plan import Plan
-from pumptrack.bench.timing import Run, alternate, stat
 from pumptrack.hybrid import jump_starts
 from pumptrack.hybrid.model import HybridModel
 from pumptrack.hybrid.ocp import build, solve

@@ -9,12 +9,12 @@ from pathlib import Path
 
 import numpy as np
 
+from bench.ocp_contenders import OCP_BASELINE, OcpContender, build_in, ocp_contenders
+from bench.ocp_profile import ipopt_timing, perf_profile
+from bench.plan import Plan
+from bench.previous import PAPER_RTOL, PREVIOUS_RUN
+from bench.timing import Run, alternate, stat
 from pumptrack import native
-from pumptrack.bench.ocp_contenders import OCP_BASELINE, OcpContender, build_in, ocp_contenders
-from pumptrack.bench.ocp_profile import ipopt_timing, perf_profile
-from pumptrack.bench.plan import Plan
-from pumptrack.bench.previous import PAPER_RTOL, PREVIOUS_RUN
-from pumptrack.bench.timing import Run, alternate, stat
 from pumptrack.ocp import NLP_FUNCTIONS, OcpSettings, build_nlp, passive_guess, solve
 
 #: relative objective difference above which contenders did not reach the same optimum
@@ -125,7 +125,7 @@ def jit_probe(plan: Plan) -> dict:
 def warm_up(settings: OcpSettings) -> None:
     """Load the native library, the generated module and IPOPT's plugin before timing."""
     if native.library() is None:
-        raise SystemExit("pumptrack.bench: the native library is unavailable; nothing to compare")
+        raise SystemExit("bench: the native library is unavailable; nothing to compare")
     tiny = replace(settings, T=settings.h * 2)
     for backend in ("native", "python"):
         solve(tiny, nlp=build_nlp(tiny, backend, expand=backend == "python"))

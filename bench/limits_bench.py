@@ -5,10 +5,10 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from pumptrack.bench.ocp_contenders import OcpContender
-from pumptrack.bench.ocp_solves import ocp_run, warm_up
-from pumptrack.bench.plan import Plan
-from pumptrack.bench.timing import alternate, stat
+from bench.ocp_contenders import OcpContender
+from bench.ocp_solves import ocp_run, warm_up
+from bench.plan import Plan
+from bench.timing import alternate, stat
 from pumptrack.loss_presets import PRESETS
 from pumptrack.ocp import passive_guess
 from pumptrack.params import Params

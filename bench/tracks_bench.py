@@ -22,12 +22,13 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from pumptrack.bench.ocp_contenders import OcpContender
-from pumptrack.bench.ocp_solves import ocp_run, warm_up
-from pumptrack.bench.plan import OTHER_TRACKS, USER_TRACK, Plan
-from pumptrack.bench.timing import Run, alternate, stat
+from bench.ocp_contenders import OcpContender
+from bench.ocp_solves import ocp_run, warm_up
+from bench.paths import REPO
+from bench.plan import OTHER_TRACKS, USER_TRACK, Plan
+from bench.timing import Run, alternate, stat
 from pumptrack.ocp import OcpSettings, passive_guess
-from pumptrack.sources import BUILTIN_TRACKS, REPO
+from pumptrack.sources import BUILTIN_TRACKS
 from pumptrack.tracks import load
 
 #: name of the user's copy of the built-in track file

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from pumptrack.bench.plan import Plan
+from bench.paths import REPO
+from bench.plan import Plan
 from pumptrack.ocp import OcpSettings, build_nlp, solve
-from pumptrack.sources import REPO
 
 
 def c_stdout(fn: Callable[[], object]) -> str:

@@ -17,9 +17,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from pumptrack.bench.pipeline import BUILD_SNIPPET, run_child
-from pumptrack.bench.plan import Plan
-from pumptrack.bench.timing import Run, alternate, stat
+from bench.pipeline import BUILD_SNIPPET, run_child
+from bench.plan import Plan
+from bench.timing import Run, alternate, stat
 
 
 def _children_cpu() -> float:

@@ -11,8 +11,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from pumptrack import dynamics, layout
-from pumptrack.bench.floor import (
+from bench.floor import (
     FLOOR_KERNELS,
     FLOOR_TRACK,
     compile_floor,
@@ -20,8 +19,9 @@ from pumptrack.bench.floor import (
     floor_summary,
     summed_ops,
 )
-from pumptrack.bench.plan import Plan
-from pumptrack.bench.timing import Stat, alternate, per_call, per_point, stat
+from bench.plan import Plan
+from bench.timing import Stat, alternate, per_call, per_point, stat
+from pumptrack import dynamics, layout
 from pumptrack.casadi_model import sx_rhs
 from pumptrack.ocp import OcpSettings
 from pumptrack.params import Params

@@ -32,8 +32,8 @@ from pathlib import Path
 
 from distributed import Client, LocalCluster
 
-from pumptrack.bench.plan import Plan
-from pumptrack.bench.timing import Run, alternate, stat
+from bench.plan import Plan
+from bench.timing import Run, alternate, stat
 from pumptrack.sweep.points import resolve
 from pumptrack.sweep.run import run
 from pumptrack.sweep.spec import read
