@@ -9,6 +9,7 @@ import json
 import math
 import subprocess
 import sys
+import tomllib
 from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
@@ -249,6 +250,15 @@ def test_full_run_comparison_with_the_previous_run(results: dict) -> None:
     samples["native"]["iterations"] = [26, 25]
     changed = versus_previous(plan, r["ocp"]["contenders"], samples)
     assert not changed["same_iterations"] and changed["iterations"]["native"] == [25, 26]
+
+
+def test_bench_is_not_installed() -> None:
+    """bench/ is a repository tool like derive/: setuptools' explicit package list leaves it
+    out of the wheel (neither a top-level bench nor pumptrack.bench)."""
+    config = tomllib.loads((REPO / "pyproject.toml").read_text(encoding="utf-8"))
+    packages = config["tool"]["setuptools"]["packages"]
+    assert isinstance(packages, list), "packages are discovered: check bench/ stays out"
+    assert [p for p in packages if "bench" in p.split(".")] == []
 
 
 def test_user_track_file_is_a_renamed_copy(tmp_path: Path) -> None:
