@@ -57,7 +57,7 @@ TRACK_TARGETS = (
 
 @pytest.fixture(scope="module")
 def out(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The folder written by ``python -m bench --quick``."""
+    """The folder written by ``python -m bench --quick`` (minutes: the tests using it are slow)."""
     if native.library() is None:
         pytest.skip("needs the native library")
     folder = tmp_path_factory.mktemp("bench")
@@ -89,6 +89,7 @@ def stats(node: object, path: str = "") -> Iterator[tuple[str, dict]]:
             yield from stats(value, f"{path}/{i}")
 
 
+@pytest.mark.slow
 def test_sections_and_contenders(results: dict) -> None:
     assert set(SECTIONS) <= results.keys()
     figures = results["figures"]
@@ -103,6 +104,7 @@ def test_sections_and_contenders(results: dict) -> None:
     assert results["plan"]["track"] == results["dynamics"]["track"] == "paper"
 
 
+@pytest.mark.slow
 def test_limits_cost_distance_and_time_is_compared(results: dict) -> None:
     """Benchmark 6: every case solves; a limit or a loss never improves the objective (a
     minimum), though s(T) alone may rise a little on a short horizon."""
@@ -115,6 +117,7 @@ def test_limits_cost_distance_and_time_is_compared(results: dict) -> None:
         assert c["vs_free"] > 0
 
 
+@pytest.mark.slow
 def test_stats_are_finite_ordered_and_positive(results: dict) -> None:
     found = list(stats(results))
     assert len(found) > 50
@@ -127,6 +130,7 @@ def test_stats_are_finite_ordered_and_positive(results: dict) -> None:
             assert s["median"] > 0, path
 
 
+@pytest.mark.slow
 def test_ocp_contenders_agree(results: dict) -> None:
     for name, c in results["ocp"]["contenders"].items():
         assert c["success"] and c["same_objective"], name
@@ -135,6 +139,7 @@ def test_ocp_contenders_agree(results: dict) -> None:
     assert "skipped" in results["ocp"]["previous_run"]  # --quick is not the paper's full OCP
 
 
+@pytest.mark.slow
 def test_floor_counts_the_jet_and_the_kernel(results: dict) -> None:
     ops = operation_counts()
     for kernel, order in (("rhs", 2), ("rhs_jac", 3)):
@@ -148,6 +153,7 @@ def test_floor_counts_the_jet_and_the_kernel(results: dict) -> None:
         assert f["ratio"] > 0 and f["track"] == "paper"
 
 
+@pytest.mark.slow
 def test_tracks_first_use_and_other_tracks(results: dict) -> None:
     first = results["tracks"]["first_use"]
     assert first["user_track"]["name"] == USER_TRACK_NAME
@@ -160,6 +166,7 @@ def test_tracks_first_use_and_other_tracks(results: dict) -> None:
         assert t["N"] == round(t["T"] / 0.01), name
 
 
+@pytest.mark.slow
 def test_objectives_and_solvers(results: dict) -> None:
     """--quick: the paper's distance and min-time problems, each with both solvers and IPOPT's
     make_constraint, at the same optimum; the other tracks are the full run's."""
@@ -177,6 +184,7 @@ def test_objectives_and_solvers(results: dict) -> None:
     assert lap["objective_value"] == pytest.approx(lap["T"], rel=1e-12)
 
 
+@pytest.mark.slow
 def test_targets(results: dict) -> None:
     rows = results["targets"]
     assert len(rows) == 20
@@ -190,6 +198,7 @@ def test_targets(results: dict) -> None:
     assert sum(t.startswith("min-time on the") and "paper" not in t for t in skipped) == 2
 
 
+@pytest.mark.slow
 def test_the_figures_benchmark_stands_alone(results: dict) -> None:
     """``--only figures``: its table, target and notes from its section alone."""
     alone = {key: results[key] for key in ("machine", "plan", "figures")}
@@ -201,6 +210,7 @@ def test_the_figures_benchmark_stands_alone(results: dict) -> None:
     assert "all 7 figures (PNG)" in text and "ride.html" in text and "OCP N=" not in text
 
 
+@pytest.mark.slow
 def test_sweep_throughput_and_warm_starts(results: dict) -> None:
     s = results["sweep"]
     expected = {"in_process", "ceiling", "workers_1", "workers_2", "warm_m_r", "warm_l_max"}
@@ -213,6 +223,7 @@ def test_sweep_throughput_and_warm_starts(results: dict) -> None:
     assert s["speedup_2_workers"] > 0 and math.isfinite(s["overhead"])
 
 
+@pytest.mark.slow
 def test_markdown_holds_the_tables(out: Path, results: dict) -> None:
     text = (out / "results.md").read_text(encoding="utf-8")
     assert results["machine"]["cpu"] in text and "CasADi" in text
@@ -222,6 +233,7 @@ def test_markdown_holds_the_tables(out: Path, results: dict) -> None:
     assert all(line.endswith("|") for line in rows)
 
 
+@pytest.mark.slow
 def test_full_run_comparison_with_the_previous_run(results: dict) -> None:
     """The full run's previous-run comparison, targets, notes and table, on the quick figures."""
     r = copy.deepcopy(results)
