@@ -9,22 +9,23 @@ import json
 import math
 import subprocess
 import sys
+import tomllib
 from collections.abc import Iterator
 from dataclasses import replace
 from pathlib import Path
 
 import pytest
 
+from bench.dynamics_speed import operation_counts
+from bench.floor import executed_parts, floor_macros, summed_ops
+from bench.markdown import markdown
+from bench.notes import notes
+from bench.ocp_solves import versus_previous
+from bench.plan import OTHER_TRACKS, plan_for
+from bench.previous import PREVIOUS_RUN
+from bench.targets import targets
+from bench.tracks_bench import USER_TRACK_NAME, user_track_file
 from pumptrack import native
-from pumptrack.bench.dynamics_speed import operation_counts
-from pumptrack.bench.floor import executed_parts, floor_macros, summed_ops
-from pumptrack.bench.markdown import markdown
-from pumptrack.bench.notes import notes
-from pumptrack.bench.ocp_solves import versus_previous
-from pumptrack.bench.plan import OTHER_TRACKS, plan_for
-from pumptrack.bench.previous import PREVIOUS_RUN
-from pumptrack.bench.targets import targets
-from pumptrack.bench.tracks_bench import USER_TRACK_NAME, user_track_file
 from pumptrack.sources import BUILTIN_TRACKS
 from pumptrack.tracks import spec_of
 
@@ -56,12 +57,12 @@ TRACK_TARGETS = (
 
 @pytest.fixture(scope="module")
 def out(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The folder written by ``python -m pumptrack.bench --quick``."""
+    """The folder written by ``python -m bench --quick`` (minutes: the tests using it are slow)."""
     if native.library() is None:
         pytest.skip("needs the native library")
     folder = tmp_path_factory.mktemp("bench")
     subprocess.run(
-        [sys.executable, "-m", "pumptrack.bench", "--quick", "--out", str(folder)],
+        [sys.executable, "-m", "bench", "--quick", "--out", str(folder)],
         cwd=REPO,
         check=True,
         capture_output=True,
@@ -88,6 +89,7 @@ def stats(node: object, path: str = "") -> Iterator[tuple[str, dict]]:
             yield from stats(value, f"{path}/{i}")
 
 
+@pytest.mark.slow
 def test_sections_and_contenders(results: dict) -> None:
     assert set(SECTIONS) <= results.keys()
     figures = results["figures"]
@@ -102,6 +104,7 @@ def test_sections_and_contenders(results: dict) -> None:
     assert results["plan"]["track"] == results["dynamics"]["track"] == "paper"
 
 
+@pytest.mark.slow
 def test_limits_cost_distance_and_time_is_compared(results: dict) -> None:
     """Benchmark 6: every case solves; a limit or a loss never improves the objective (a
     minimum), though s(T) alone may rise a little on a short horizon."""
@@ -114,6 +117,7 @@ def test_limits_cost_distance_and_time_is_compared(results: dict) -> None:
         assert c["vs_free"] > 0
 
 
+@pytest.mark.slow
 def test_stats_are_finite_ordered_and_positive(results: dict) -> None:
     found = list(stats(results))
     assert len(found) > 50
@@ -126,6 +130,7 @@ def test_stats_are_finite_ordered_and_positive(results: dict) -> None:
             assert s["median"] > 0, path
 
 
+@pytest.mark.slow
 def test_ocp_contenders_agree(results: dict) -> None:
     for name, c in results["ocp"]["contenders"].items():
         assert c["success"] and c["same_objective"], name
@@ -134,6 +139,7 @@ def test_ocp_contenders_agree(results: dict) -> None:
     assert "skipped" in results["ocp"]["previous_run"]  # --quick is not the paper's full OCP
 
 
+@pytest.mark.slow
 def test_floor_counts_the_jet_and_the_kernel(results: dict) -> None:
     ops = operation_counts()
     for kernel, order in (("rhs", 2), ("rhs_jac", 3)):
@@ -147,6 +153,7 @@ def test_floor_counts_the_jet_and_the_kernel(results: dict) -> None:
         assert f["ratio"] > 0 and f["track"] == "paper"
 
 
+@pytest.mark.slow
 def test_tracks_first_use_and_other_tracks(results: dict) -> None:
     first = results["tracks"]["first_use"]
     assert first["user_track"]["name"] == USER_TRACK_NAME
@@ -159,6 +166,7 @@ def test_tracks_first_use_and_other_tracks(results: dict) -> None:
         assert t["N"] == round(t["T"] / 0.01), name
 
 
+@pytest.mark.slow
 def test_objectives_and_solvers(results: dict) -> None:
     """--quick: the paper's distance and min-time problems, each with both solvers and IPOPT's
     make_constraint, at the same optimum; the other tracks are the full run's."""
@@ -176,6 +184,7 @@ def test_objectives_and_solvers(results: dict) -> None:
     assert lap["objective_value"] == pytest.approx(lap["T"], rel=1e-12)
 
 
+@pytest.mark.slow
 def test_targets(results: dict) -> None:
     rows = results["targets"]
     assert len(rows) == 20
@@ -189,6 +198,7 @@ def test_targets(results: dict) -> None:
     assert sum(t.startswith("min-time on the") and "paper" not in t for t in skipped) == 2
 
 
+@pytest.mark.slow
 def test_the_figures_benchmark_stands_alone(results: dict) -> None:
     """``--only figures``: its table, target and notes from its section alone."""
     alone = {key: results[key] for key in ("machine", "plan", "figures")}
@@ -200,6 +210,7 @@ def test_the_figures_benchmark_stands_alone(results: dict) -> None:
     assert "all 7 figures (PNG)" in text and "ride.html" in text and "OCP N=" not in text
 
 
+@pytest.mark.slow
 def test_sweep_throughput_and_warm_starts(results: dict) -> None:
     s = results["sweep"]
     expected = {"in_process", "ceiling", "workers_1", "workers_2", "warm_m_r", "warm_l_max"}
@@ -212,6 +223,7 @@ def test_sweep_throughput_and_warm_starts(results: dict) -> None:
     assert s["speedup_2_workers"] > 0 and math.isfinite(s["overhead"])
 
 
+@pytest.mark.slow
 def test_markdown_holds_the_tables(out: Path, results: dict) -> None:
     text = (out / "results.md").read_text(encoding="utf-8")
     assert results["machine"]["cpu"] in text and "CasADi" in text
@@ -221,6 +233,7 @@ def test_markdown_holds_the_tables(out: Path, results: dict) -> None:
     assert all(line.endswith("|") for line in rows)
 
 
+@pytest.mark.slow
 def test_full_run_comparison_with_the_previous_run(results: dict) -> None:
     """The full run's previous-run comparison, targets, notes and table, on the quick figures."""
     r = copy.deepcopy(results)
@@ -251,6 +264,15 @@ def test_full_run_comparison_with_the_previous_run(results: dict) -> None:
     assert not changed["same_iterations"] and changed["iterations"]["native"] == [25, 26]
 
 
+def test_bench_is_not_installed() -> None:
+    """bench/ is a repository tool like derive/: setuptools' explicit package list leaves it
+    out of the wheel (neither a top-level bench nor pumptrack.bench)."""
+    config = tomllib.loads((REPO / "pyproject.toml").read_text(encoding="utf-8"))
+    packages = config["tool"]["setuptools"]["packages"]
+    assert isinstance(packages, list), "packages are discovered: check bench/ stays out"
+    assert [p for p in packages if "bench" in p.split(".")] == []
+
+
 def test_user_track_file_is_a_renamed_copy(tmp_path: Path) -> None:
     path = user_track_file(tmp_path)
     spec = spec_of(str(path))
@@ -266,7 +288,7 @@ def test_user_track_file_needs_the_name_line(
     builtin = tmp_path / "builtin"
     builtin.mkdir()
     (builtin / "odd.toml").write_text('name = "other"\n', encoding="utf-8")
-    monkeypatch.setattr("pumptrack.bench.tracks_bench.BUILTIN_TRACKS", builtin)
+    monkeypatch.setattr("bench.tracks_bench.BUILTIN_TRACKS", builtin)
     with pytest.raises(ValueError, match="rename"):
         user_track_file(tmp_path, builtin="odd")
 
