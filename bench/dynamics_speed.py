@@ -23,8 +23,8 @@ from bench.plan import Plan
 from bench.timing import Stat, alternate, per_call, per_point, stat
 from pumptrack import dynamics, layout
 from pumptrack.casadi_model import sx_rhs
-from pumptrack.ocp import OcpSettings
 from pumptrack.params import Params
+from pumptrack.problem import OcpSettings
 from pumptrack.sources import GENERATED, generated_module
 from pumptrack.tracks import Track
 

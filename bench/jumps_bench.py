@@ -22,22 +22,25 @@ from pumptrack.hybrid import jump_starts
 from pumptrack.hybrid.model import HybridModel
 from pumptrack.hybrid.ocp import build, solve
 from pumptrack.hybrid.ocp_functions import phase_functions
+from pumptrack.initial_guesses import initial_guess
+from pumptrack.nlp import build_nlp
+from pumptrack.problem import OcpSettings
 from pumptrack.scenarios import roller_benchmark as bench
 from pumptrack.tracks import load
 
 QUICK_N = 60
 
 
-def settings_for(plan: Plan) -> ocp.OcpSettings:
+def settings_for(plan: Plan) -> OcpSettings:
     """The roller benchmark's min-time problem (N = 500; --quick: QUICK_N)."""
-    return ocp.OcpSettings(
+    return OcpSettings(
         objective="min-time", track=load(bench.TRACK), params=bench.PARAMS, x0=bench.X0,
         l_bounds=bench.L_BOUNDS, u_bounds=bench.U_BOUNDS, target=bench.TARGET,
         intervals=QUICK_N if plan.quick else None, solver="ipopt",
     )  # fmt: skip
 
 
-def _multi_phase(settings: ocp.OcpSettings, jumps: bool) -> Run:
+def _multi_phase(settings: OcpSettings, jumps: bool) -> Run:
     model = HybridModel(settings.track, settings.params)
     fns = phase_functions(settings.params, settings.track)
     start = jump_starts.from_run("", jump_starts.passive_run(model, settings, jumps), settings)
@@ -54,12 +57,12 @@ def _multi_phase(settings: ocp.OcpSettings, jumps: bool) -> Run:
     return run
 
 
-def _baseline(settings: ocp.OcpSettings) -> Run:
+def _baseline(settings: OcpSettings) -> Run:
     held = settings.with_(min_normal_force=0.0)
 
     def run() -> dict[str, float]:
-        nlp = ocp.build_nlp(held, "native")
-        r = ocp.solve(held, guess=ocp.initial_guess(held, nlp.backend), nlp=nlp)
+        nlp = build_nlp(held, "native")
+        r = ocp.solve(held, guess=initial_guess(held, nlp.backend), nlp=nlp)
         return {"setup_s": nlp.build_seconds, "solve_s": r.solve_seconds,
                 "iterations": r.iterations, "T": r.T, "success": float(r.success),
                 "phases": 1.0}  # fmt: skip

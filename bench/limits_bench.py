@@ -9,8 +9,8 @@ from bench.ocp_contenders import OcpContender
 from bench.ocp_solves import ocp_run, warm_up
 from bench.plan import Plan
 from bench.timing import alternate, stat
+from pumptrack.initial_guesses import passive_guess
 from pumptrack.loss_presets import PRESETS
-from pumptrack.ocp import passive_guess
 from pumptrack.params import Params
 
 #: name -> (label, the settings changed from the paper's)

@@ -16,8 +16,10 @@ from typing import Any
 
 from bench.plan import Plan
 from bench.timing import Run, alternate, stat
-from pumptrack.ocp import DEFAULT_SOLVER, NLP_FUNCTIONS, OcpSettings, build_nlp, initial_guess
+from pumptrack.initial_guesses import initial_guess
+from pumptrack.nlp import NLP_FUNCTIONS, build_nlp
 from pumptrack.ocp import solve as solve_ocp
+from pumptrack.problem import DEFAULT_SOLVER, OcpSettings
 from pumptrack.tracks import load
 
 #: relative objective difference within which two solvers reached the same optimum

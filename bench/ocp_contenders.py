@@ -6,7 +6,8 @@ import contextlib
 from dataclasses import dataclass
 
 from bench.plan import Plan
-from pumptrack.ocp import Nlp, OcpSettings, build_nlp
+from pumptrack.nlp import Nlp, build_nlp
+from pumptrack.problem import OcpSettings
 
 OCP_BASELINE = "sx_vm"
 

@@ -16,7 +16,9 @@ import numpy as np
 
 from bench.paths import REPO
 from bench.plan import Plan
-from pumptrack.ocp import OcpSettings, build_nlp, solve
+from pumptrack.nlp import build_nlp
+from pumptrack.ocp import solve
+from pumptrack.problem import OcpSettings
 
 
 def c_stdout(fn: Callable[[], object]) -> str:
@@ -52,7 +54,10 @@ def ipopt_timing(
 
 
 PERF_LINE = re.compile(r"^\s*([\d.]+)%\s+(\S+)", re.MULTILINE)
-PROFILE_SNIPPET = """from pumptrack.ocp import OcpSettings, build_nlp, passive_guess, solve
+PROFILE_SNIPPET = """from pumptrack.initial_guesses import passive_guess
+from pumptrack.nlp import build_nlp
+from pumptrack.ocp import solve
+from pumptrack.problem import OcpSettings
 s = OcpSettings(T={T!r}, h={h!r}); g = passive_guess(s); nlp = build_nlp(s, "native")
 for _ in range({solves}):
     solve(s, guess=g, nlp=nlp)

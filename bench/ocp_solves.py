@@ -15,7 +15,10 @@ from bench.plan import Plan
 from bench.previous import PAPER_RTOL, PREVIOUS_RUN
 from bench.timing import Run, alternate, stat
 from pumptrack import native
-from pumptrack.ocp import NLP_FUNCTIONS, OcpSettings, build_nlp, passive_guess, solve
+from pumptrack.initial_guesses import passive_guess
+from pumptrack.nlp import NLP_FUNCTIONS, build_nlp
+from pumptrack.ocp import solve
+from pumptrack.problem import OcpSettings
 
 #: relative objective difference above which contenders did not reach the same optimum
 OBJECTIVE_RTOL = 1e-6

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from pumptrack.ocp import OcpSettings
+from pumptrack.problem import OcpSettings
 
 #: built-in tracks whose OCP (their file's [defaults]) benchmark 5 solves besides the paper's
 OTHER_TRACKS = ("rollers", "oval")

@@ -11,7 +11,7 @@ from bench.objectives_bench import (
 )
 from bench.ocp_contenders import OCP_BASELINE
 from bench.previous import PAPER_RTOL
-from pumptrack.ocp import DEFAULT_SOLVER
+from pumptrack.problem import DEFAULT_SOLVER
 
 #: the issue's limits (issue 9, "Tracks as data"): a new track's first run, what a cached one
 #: adds, and the paper's native solve through the general path against the previous code

@@ -27,7 +27,8 @@ from bench.ocp_solves import ocp_run, warm_up
 from bench.paths import REPO
 from bench.plan import OTHER_TRACKS, USER_TRACK, Plan
 from bench.timing import Run, alternate, stat
-from pumptrack.ocp import OcpSettings, passive_guess
+from pumptrack.initial_guesses import passive_guess
+from pumptrack.problem import OcpSettings
 from pumptrack.sources import BUILTIN_TRACKS
 from pumptrack.tracks import load
 

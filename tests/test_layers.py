@@ -31,12 +31,14 @@ def test_the_layer_contract_holds() -> None:
 
 
 def test_every_module_has_a_layer() -> None:
-    """A new module names its layer in the contract (an unlisted one would be unchecked)."""
+    """A new module names its layer in the contract (an unlisted one would be unchecked); a
+    module that imports nothing of the package (a package's bare ``__init__``) needs none."""
     listed = [m for layer in _layers() for m in layer]
     graph = grimp.build_graph("pumptrack")
     unplaced = sorted(
         m for m in graph.modules
-        if m != "pumptrack" and not any(m == x or m.startswith(x + ".") for x in listed)
+        if graph.find_modules_directly_imported_by(m)
+        and not any(m == x or m.startswith(x + ".") for x in listed)
     )  # fmt: skip
     assert unplaced == []
 
