@@ -32,12 +32,13 @@ def test_the_layer_contract_holds() -> None:
 
 def test_every_module_has_a_layer() -> None:
     """A new module names its layer in the contract (an unlisted one would be unchecked); a
-    module that imports nothing of the package (a package's bare ``__init__``) needs none."""
+    module that imports nothing of the package (a package's bare ``__init__``) needs none, nor
+    does the package's face (``pumptrack``: the version and ``Params``)."""
     listed = [m for layer in _layers() for m in layer]
     graph = grimp.build_graph("pumptrack")
     unplaced = sorted(
         m for m in graph.modules
-        if graph.find_modules_directly_imported_by(m)
+        if m != "pumptrack" and graph.find_modules_directly_imported_by(m)
         and not any(m == x or m.startswith(x + ".") for x in listed)
     )  # fmt: skip
     assert unplaced == []
