@@ -360,6 +360,13 @@ def solve_from(nlp: Nlp, guess: Guess) -> OcpResult:
     w0 = np.clip(nlp.pack(guess), lbx, ubx)
     duals = {}
     if guess.lam_x is not None and guess.lam_g is not None:
+        sizes = (guess.lam_x.size, guess.lam_g.size)
+        if sizes != (nlp.lbw.size, nlp.lbg.size):
+            raise ValueError(
+                f"the guess's multipliers ({sizes[0]} bounds, {sizes[1]} constraints) are of "
+                f"another NLP than this one ({nlp.lbw.size}, {nlp.lbg.size}): give the guess "
+                "without them"
+            )
         duals = {"lam_x0": guess.lam_x, "lam_g0": guess.lam_g}
     if nlp.callback is not None:
         nlp.callback.restart()

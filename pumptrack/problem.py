@@ -8,6 +8,8 @@ then from :data:`FALLBACK`. The transcription (:mod:`pumptrack.nlp`) reads these
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 from dataclasses import dataclass, field, fields
 from typing import Any
@@ -77,6 +79,8 @@ TOL = {"distance": 1e-8, "min-time": 1e-10, "laps": 1e-10, "periodic": 1e-10}
 #: 0.1 3.4e-8 s: those keep fatrop's default and TOL. (The jumps' solves are IPOPT's: at 1e-11
 #: their grazing start no longer found the 7.5 mm hop, T = 1.091659 s.)
 FAST_START = {"mu_init": 1e-2, "tol": 1e-11}
+#: Settings of how the solver works, not of the problem it solves (the fingerprint omits them).
+NOT_THE_PROBLEM = ("hessian", "max_iter", "tol", "constr_viol_tol")
 #: Most shooting intervals an OCP may have: measured, N = 10^4 takes about 260 MB (some 11 kB per
 #: interval with the passive comparison), so 2 x 10^5 stays within a few GB.
 MAX_INTERVALS = 200_000
@@ -340,6 +344,14 @@ class OcpSettings:
         d["track"] = self.track.as_dict()
         d["N"] = self.N
         return d
+
+    def fingerprint(self) -> str:
+        """A hash of everything that makes the problem this one (not of how hard the solver
+        tries: NOT_THE_PROBLEM): two settings with one fingerprint have the same NLP, so one's
+        solution and multipliers are the other's warm start."""
+        d = {k: v for k, v in self.as_dict().items() if k not in NOT_THE_PROBLEM}
+        text = json.dumps(d, sort_keys=True, allow_nan=False, default=list)
+        return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def _pair(value, name: str) -> tuple[float, float]:

@@ -29,7 +29,7 @@ from pumptrack.passive import PassiveRun, lap_time_reduction_percent, reduction_
 from pumptrack.problem import FREE_TIME, OcpSettings
 from pumptrack.scenario import Scenario
 from pumptrack.tracks import Track
-from pumptrack.trajectory import LAP_TOL, Trajectory, lap_times, time_to_reach
+from pumptrack.trajectory import LAP_TOL, Trajectory, lap_times, resample, time_to_reach
 
 #: trajectory.csv's columns after the state, input and speed: the contact forces [N], the grip
 #: [-] and the rider's powers [W] (pumptrack.derived), evaluated with the input held from there.
@@ -184,9 +184,6 @@ def read_trajectory(path: Path) -> tuple[FloatArray, FloatArray, FloatArray]:
 
 
 WARM_START_FILE = "warm_start.json"
-#: The settings that make two OCPs the same problem, so that one's multipliers fit the other.
-SAME_PROBLEM_KEYS = ("T", "h", "N", "l_bounds", "u_bounds", "q", "x0", "params", "track",
-                     "objective", "target", "laps", "u_weight", "solver")  # fmt: skip
 
 
 def write_warm_start(path: Path, result: OcpResult) -> None:
@@ -194,6 +191,7 @@ def write_warm_start(path: Path, result: OcpResult) -> None:
     settings they belong to (read by ``--warm-start``)."""
     data = {
         "settings": result.settings.as_dict(),
+        "fingerprint": result.settings.fingerprint(),
         "T": result.T,
         "x": result.x.tolist(),
         "u": result.u.tolist(),
@@ -203,18 +201,14 @@ def write_warm_start(path: Path, result: OcpResult) -> None:
     path.write_text(json.dumps(data, allow_nan=False) + "\n", encoding="utf-8")
 
 
-def _same_problem(saved: dict, settings: OcpSettings) -> bool:
-    """True when the saved settings (as JSON wrote them) are this problem's."""
-    now = json.loads(json.dumps(settings.as_dict()))
-    return all(saved.get(k) == now.get(k) for k in SAME_PROBLEM_KEYS)
-
-
 def warm_start(path: Path, settings: OcpSettings) -> tuple[Guess, str | None]:
     """An initial guess from a previous run's trajectory.csv (or its folder), and a notice.
 
-    When the run's warm_start.json belongs to the same problem, its exact point and IPOPT's
-    multipliers are used (a restart from an optimum then takes one iteration). Otherwise the
-    trajectory is interpolated onto this grid, without multipliers, and the notice says so.
+    When the run's warm_start.json belongs to the same problem (the settings' fingerprint:
+    then the NLP's dimensions are the same too), its exact point and the solver's multipliers
+    are used (a restart from an optimum then takes one iteration). Otherwise (other limits,
+    another objective, another N, ...) the trajectory is resampled onto this grid, without
+    multipliers, and the notice says so.
     """
     if path.is_dir():
         path = path / "trajectory.csv"
@@ -222,7 +216,8 @@ def warm_start(path: Path, settings: OcpSettings) -> tuple[Guess, str | None]:
     if saved.is_file():
         try:
             data = json.loads(saved.read_text(encoding="utf-8"))
-            if _same_problem(data["settings"], settings) and data["lam_x"] is not None:
+            same = data.get("fingerprint") == settings.fingerprint()
+            if same and data["lam_x"] is not None:
                 x, u, lam_x, lam_g = (
                     np.asarray(data[k], dtype=float) for k in ("x", "u", "lam_x", "lam_g")
                 )
@@ -238,15 +233,13 @@ def warm_start(path: Path, settings: OcpSettings) -> tuple[Guess, str | None]:
         T = reached
     elif t[-1] < T - 1e-9:
         raise ValueError(f"{path} ends at t = {t[-1]} s, before T = {T} s")
-    grid = T / settings.N * np.arange(settings.N + 1)
-    xg = np.stack([np.interp(grid, t, x[:, i]) for i in range(x.shape[1])], axis=1)
-    ug = np.interp(grid[:-1], t[:-1], u)
+    on_grid = resample(Trajectory(t, x, u), T / settings.N * np.arange(settings.N + 1))
     notice = (
-        f"warm start: {path} is from another problem (or has no multipliers): its states and "
-        f"inputs are interpolated onto this grid (N = {settings.N}, h = {T / settings.N:g} s), "
-        "the solver's multipliers start afresh"
+        f"warm start: {path} is from another problem (or has no multipliers): its states are "
+        f"interpolated onto this grid (N = {settings.N}, h = {T / settings.N:g} s) with its "
+        "inputs held, the solver's multipliers start afresh"
     )
-    return Guess(xg, ug, T=T if settings.free_time else None), notice
+    return Guess(on_grid.x, on_grid.u, T=T if settings.free_time else None), notice
 
 
 def read_summary(path: Path) -> dict:

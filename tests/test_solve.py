@@ -307,3 +307,54 @@ def test_implausible_values_are_warned_about(tmp_path: Path, capsys) -> None:
     assert "warning: l_bounds = (28.0, 59.0) m is outside 0.05..1.5 m" in err
     assert solve.main(["--quiet", "--no-figures", "--T", "0.5", "--out", str(tmp_path)]) == 0
     assert "warning" not in capsys.readouterr().err  # the paper's settings are plausible
+
+
+def _warm_run(tmp_path: Path, name: str, *args: str) -> tuple[int, dict | None]:
+    out = tmp_path / name
+    status = solve.main(["--quiet", "--no-figures", "--out", str(out), *args])
+    summary = out / "summary.json"
+    return status, json.loads(summary.read_text()) if summary.is_file() else None
+
+
+@pytest.mark.parametrize(
+    ("first", "second"),
+    [
+        # other limits: the multipliers of the free run do not fit (they crashed CasADi)
+        (("--T", "1"), ("--T", "1", "--max-power", "1500")),
+        (("--T", "1"), ("--T", "1", "--no-lift-off", "--grip", "1.5")),
+        # another objective: the distance optimum as a min-time guess up to its target
+        (("--T", "1"), ("--objective", "min-time", "--target", "1.2", "--N", "80")),
+        # another N of the same objective
+        (
+            ("--objective", "min-time", "--target", "1.2", "--N", "60"),
+            ("--objective", "min-time", "--target", "1.2", "--N", "90"),
+        ),
+    ],
+    ids=["max-power", "grip", "objective", "N"],
+)
+def test_warm_start_from_another_problem_is_interpolated_with_a_notice(
+    tmp_path: Path, capsys, first: tuple[str, ...], second: tuple[str, ...]
+) -> None:
+    """A warm start from a run of another problem (limits, objective, N) is resampled onto the
+    new grid with a notice, without the old multipliers, and solves to the cold optimum."""
+    assert _warm_run(tmp_path, "first", *first)[0] == 0
+    capsys.readouterr()
+    status, warm = _warm_run(tmp_path, "warm", *second, "--warm-start", str(tmp_path / "first"))
+    err = capsys.readouterr().err
+    assert status == 0 and warm is not None
+    assert "is from another problem" in err and "inputs held" in err
+    _, cold = _warm_run(tmp_path, "cold", *second)
+    assert cold is not None
+    assert warm["objective"] == pytest.approx(cold["objective"], rel=1e-6)
+
+
+def test_warm_start_of_the_same_problem_keeps_its_multipliers(tmp_path: Path, capsys) -> None:
+    """Same settings but for how hard the solver tries (max_iter): the same fingerprint, so
+    the exact point and multipliers, no notice."""
+    assert _warm_run(tmp_path, "first", "--T", "1")[0] == 0
+    capsys.readouterr()
+    status, warm = _warm_run(
+        tmp_path, "warm", "--T", "1", "--max-iter", "500", "--warm-start", str(tmp_path / "first")
+    )
+    assert status == 0 and warm is not None and warm["ipopt_iterations"] <= 3
+    assert "another problem" not in capsys.readouterr().err
