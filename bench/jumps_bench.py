@@ -17,13 +17,12 @@ import time
 
 from bench.plan import Plan
 from bench.timing import Run, alternate, stat
-from pumptrack import ocp
-from pumptrack.hybrid import jump_starts
-from pumptrack.hybrid.model import HybridModel
-from pumptrack.hybrid.ocp import build, solve
-from pumptrack.hybrid.ocp_functions import phase_functions
+from pumptrack import jump_starts, ocp
+from pumptrack.hybrid_model import HybridModel
 from pumptrack.initial_guesses import initial_guess
+from pumptrack.multiphase import build, solve
 from pumptrack.nlp import build_nlp
+from pumptrack.phase_functions import phase_functions
 from pumptrack.problem import OcpSettings
 from pumptrack.scenarios import roller_benchmark as bench
 from pumptrack.tracks import load

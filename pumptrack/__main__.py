@@ -16,15 +16,14 @@ from pumptrack import __version__
 
 def _commands() -> dict[str, Callable[[list[str] | None], int]]:
     # lazy: each command imports its own modules; `pumptrack --version` needs none of them
-    from pumptrack import solve
-    from pumptrack.hybrid import cli
+    from pumptrack import simulate, solve
     from pumptrack.sweep import __main__ as sweep_main
     from pumptrack.tracks import __main__ as tracks_main
     from pumptrack.view import __main__ as view_main
 
     return {
         "solve": solve.main,
-        "simulate": cli.main,
+        "simulate": simulate.main,
         "tracks": tracks_main.main,
         "view": view_main.main,
         "sweep": sweep_main.main,

@@ -1,5 +1,5 @@
 """Fixed-step RK4 roll-out of the full state for a given input sequence (the smooth model: the
-bike held on the line; the event-driven roll-out with flight is :mod:`pumptrack.hybrid.simulator`).
+bike held on the line; the event-driven roll-out with flight is :mod:`pumptrack.event_rollout`).
 """
 
 from __future__ import annotations

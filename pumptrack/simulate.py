@@ -1,12 +1,184 @@
-"""``python -m pumptrack.simulate``: the event-driven roll-out with flight and landings, a
-command (:mod:`pumptrack.hybrid.cli`); the smooth roll-out is :func:`pumptrack.rollout.simulate`.
+"""``python -m pumptrack.simulate``: a roll-out on a track, with flight and landings (--jumps).
+
+    python -m pumptrack.simulate --track NAME|FILE [--jumps] [--x0 ...] [--t-end T | --target S]
+        [--u FILE.csv] --out DIR
+
+u = 0 unless a control file is given. Writes trajectory.csv, summary.json and the ride figure
+(PNG and SVG) to DIR and prints the phases and events. ``--scenario roller-benchmark`` takes the
+follow-up's settings (track, masses, gravity, x0, target; the command line wins).
+Exit status: 0 done, 2 bad input (one line on stderr, nothing run).
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
+import time
+from pathlib import Path
 
-from pumptrack.hybrid.cli import main
+import numpy as np
+
+from pumptrack import __version__, hybrid_output, input_schedule, provenance, tracks
+from pumptrack.cli_common import (
+    InputError,
+    OneLineParser,
+    add_model_arguments,
+    model_params,
+    param_overrides,
+)
+from pumptrack.event_rollout import (
+    FLIGHT,
+    H_DEFAULT,
+    T_MAX,
+    HybridSettings,
+    StartError,
+    simulate,
+    start_state,
+)
+from pumptrack.hybrid_model import HybridModel, flight_unsupported
+from pumptrack.scenarios.registry import SCENARIOS
+
+
+def parser() -> argparse.ArgumentParser:
+    """The command line; every option's help states its unit."""
+    p = OneLineParser(prog="python -m pumptrack.simulate", description=__doc__.split("\n\n")[0])
+    p.add_argument("--version", action="version", version=f"pumptrack {__version__}")
+    p.add_argument("--scenario", choices=sorted(SCENARIOS), help="a published problem's settings")
+    p.add_argument("--track", metavar="NAME|FILE", help="built-in track or .toml (default: paper)")
+    p.add_argument(
+        "--param",
+        action="append",
+        metavar="NAME=VALUE",
+        help="override a track parameter in the track's units (repeatable)",
+    )
+    p.add_argument("--jumps", action="store_true",
+                   help="let the bike fly where the ground would have to pull (N < 0) and land "
+                        "with an impact; without it the bike is held on the line")  # fmt: skip
+    p.add_argument("--x0", type=float, nargs="+", metavar="X",
+                   help="start: s, s', l [m], l' [m/s] on the ground, or s, s', gap [m], "
+                        "gap' [m/s], l, l' in the air (default: the track's)")  # fmt: skip
+    stop = p.add_mutually_exclusive_group()
+    stop.add_argument("--t-end", type=float, metavar="T", help="stop at T [s] (default: the "
+                      "track's horizon T)")  # fmt: skip
+    stop.add_argument(
+        "--target",
+        type=float,
+        metavar="S",
+        help=f"stop when s reaches S (track coordinate); at most {T_MAX:g} s",
+    )
+    p.add_argument("--u", type=Path, metavar="FILE.csv",
+                   help="input u = l'' [m/s^2] from a CSV with columns t [s], u (held from each "
+                        "row on); default u = 0")  # fmt: skip
+    p.add_argument("--e", type=float, help="coefficient of restitution at landing, 0..1 (0)")
+    p.add_argument("--h", type=float, help=f"RK4 step [s] (default {H_DEFAULT:g})")
+    add_model_arguments(p, "rider mass [kg] (80; the scenario's 75)")
+    p.add_argument("--backend", choices=("native", "python"), default="native",
+                   help="native C kernels or the generated Python (default: native)")  # fmt: skip
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--quiet", action="store_true", help="no event lines while running")
+    p.add_argument("--no-figures", dest="figures", action="store_false", help="skip the figure")
+    return p
+
+
+def _resolve(args: argparse.Namespace) -> tuple[HybridModel, np.ndarray, HybridSettings, dict]:
+    """Model, start, settings and the scenario's record from the arguments; InputError if bad."""
+    scenario = SCENARIOS[args.scenario] if args.scenario else None
+    track_name = args.track or (scenario.TRACK if scenario else tracks.DEFAULT_TRACK)
+    try:
+        track = tracks.load(track_name, param_overrides(args.param))
+        params = model_params(vars(args), scenario.PARAMS if scenario else None)
+        defaults = track.defaults_raw()
+        if args.x0 is not None:
+            x0 = args.x0
+        elif scenario:
+            x0 = list(scenario.X0)
+        else:
+            x0 = track.resolve_x0(defaults.get("x0", [0.0, 1.0, "l_mid", 0.0]),
+                                  defaults.get("l_bounds", [0.3, 0.5]))  # fmt: skip
+        xf, mode = start_state(x0)
+        target = args.target
+        if target is None and args.t_end is None and scenario:
+            target = scenario.TARGET
+        t_end = args.t_end
+        if t_end is None and target is None:
+            t_end = float(defaults.get("T", 5.0))
+        e = args.e if args.e is not None else (scenario.RESTITUTION if scenario else 0.0)
+        settings = HybridSettings(h=args.h if args.h is not None else H_DEFAULT, e=e,
+                                  jumps=args.jumps, t_end=t_end, target=target)  # fmt: skip
+    except StartError as exc:
+        raise InputError(f"--x0: {exc}") from exc
+    except ValueError as exc:  # TrackError, Params, HybridSettings
+        raise InputError(str(exc)) from exc
+    if target is not None and target <= xf[0]:
+        raise InputError(f"--target {target} is not ahead of the start s = {xf[0]}")
+    if args.jumps and (why := flight_unsupported(track)):
+        raise InputError(f"--jumps: no flight on track '{track.name}': {why} (flight is "
+                         "modelled on tracks in the x-z plane that run forward in x)")  # fmt: skip
+    if mode == FLIGHT and not args.jumps:
+        raise InputError("--x0: a start in the air (gap > 0 or gap' > 0) needs --jumps")
+    record = {"scenario": scenario.settings() if scenario else None}
+    return HybridModel(track, params, args.backend), np.array(x0, dtype=float), settings, record
+
+
+def _report(run, summary: dict, coordinate: str) -> str:
+    lines = []
+    for p in run.phases:
+        lines.append(f"{p.mode:<7} t = {p.t0:.6f} .. {p.t1:.6f} s, {coordinate} = {p.s0:.4f} .. "
+                     f"{p.s1:.4f}")  # fmt: skip
+    if summary["time_to_target"] is not None:
+        lines.append(f"time to {coordinate} = {summary['settings']['target']:.6g}: "
+                     f"{summary['time_to_target']:.9f} s")  # fmt: skip
+    lines.append(
+        f"stopped: {run.end} at t = {summary['t_final']:.6f} s; {len(run.events)} events, "
+        f"{summary['energy']['lost_at_landings_J']:.3f} J lost at landings"
+    )
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; see the module docstring for the exit status."""
+    start = time.perf_counter()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        args = parser().parse_args(argv)
+        model, x0, settings, record = _resolve(args)
+        try:
+            schedule = (
+                input_schedule.read(args.u) if args.u else input_schedule.InputSchedule.zero()
+            )
+        except input_schedule.InputFileError as exc:
+            raise InputError(str(exc)) from exc
+        try:
+            args.out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise InputError(f"cannot create output folder {args.out}: {exc}") from exc
+    except InputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    say = (lambda _: None) if args.quiet else (lambda line: print(line, flush=True))
+    how = "with jumps" if settings.jumps else "on the ground"
+    say(
+        f"pumptrack: rolling out on {model.track.name} ({how}, {model.backend} backend, "
+        f"h = {settings.h:g} s, e = {settings.e:g})"
+    )
+    run = simulate(model, x0, schedule, settings, say)
+    tab = hybrid_output.table(model, run)
+    extra = {**record, "x0": x0.tolist(), "u_source": schedule.source,
+             "provenance": provenance.record(model.track.spec.digest, argv,
+                                             module="pumptrack.simulate")}  # fmt: skip
+    summary = hybrid_output.summarize(model, run, tab, settings, extra)
+    hybrid_output.write_trajectory(args.out / "trajectory.csv", model, run, tab)
+    hybrid_output.write_summary(args.out / "summary.json", summary)
+    written = ["trajectory.csv", "summary.json"]
+    if args.figures:
+        # lazy: matplotlib (0.5 s to import), only for a run with figures
+        from pumptrack import ride_figures
+
+        written += ride_figures.write(args.out, model, run, tab)
+    print(_report(run, summary, model.track.coordinate))
+    print(f"wrote {', '.join(written)} to {args.out}/ in {time.perf_counter() - start:.1f} s")
+    return 0
+
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -471,11 +471,11 @@ def main(argv: list[str] | None = None) -> int:
         opts["argv"] = list(sys.argv[1:] if argv is None else argv)
         if opts.get("jumps"):
             # lazy: the jump stack's modules are imported only for a run with jumps
-            from pumptrack.hybrid import jump_cli
+            from pumptrack import solve_jumps
 
-            jump_cli.check_options(opts)
+            solve_jumps.check_options(opts)
         settings = settings_from(opts, None if opts["quiet"] else print)
-        status = jump_cli.run(opts, settings) if opts.get("jumps") else run(opts, settings)
+        status = solve_jumps.run(opts, settings) if opts.get("jumps") else run(opts, settings)
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

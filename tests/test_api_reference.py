@@ -29,10 +29,34 @@ def test_api_reference_builds_without_warnings(tmp_path: Path) -> None:
         cwd=REPO,
     )
     assert run.returncode == 0, run.stderr
-    ocp_page = (tmp_path / "ocp.html").read_text(encoding="utf-8")
-    for documented in ("pumptrack.ocp.OcpSettings", "pumptrack.ocp.solve", "initial_state"):
-        assert documented in ocp_page, documented
-    assert "pumptrack.dynamics.s_ddot" in (tmp_path / "model.html").read_text(encoding="utf-8")
+    pages = {name: (tmp_path / f"{name}.html").read_text(encoding="utf-8")
+             for name in ("problem", "strategies", "model")}  # fmt: skip
+    for page, documented in (
+        ("problem", "pumptrack.problem.OcpSettings"),
+        ("problem", "initial_state"),
+        ("strategies", "pumptrack.ocp.solve"),
+        ("model", "pumptrack.dynamics.s_ddot"),
+    ):
+        assert documented in pages[page], documented
+
+
+def test_every_module_has_its_api_page() -> None:
+    """Each module of the package is on a page of the API reference (one per layer)."""
+    documented = {
+        line.split("::", 1)[1].strip()
+        for page in (REPO / "docs" / "api").glob("*.rst")
+        for line in page.read_text(encoding="utf-8").splitlines()
+        if line.startswith(".. automodule::")
+    }
+    package = REPO / "pumptrack"
+    modules = {
+        ".".join(("pumptrack", *p.relative_to(package).with_suffix("").parts)).removesuffix(
+            ".__init__"
+        )
+        for p in package.rglob("*.py")
+    }
+    skipped = {"pumptrack.__main__", "pumptrack.data"}  # the entry point; a data folder
+    assert sorted(modules - documented - skipped) == []
 
 
 def test_mypy_is_clean() -> None:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pumptrack import dynamics, tracks
-from pumptrack.hybrid.model import HybridModel
+from pumptrack.hybrid_model import HybridModel
 from pumptrack.scenarios import followup_model as fm
 from pumptrack.scenarios import roller_benchmark as bench
 

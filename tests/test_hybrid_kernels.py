@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pumptrack import layout, tracks
-from pumptrack.hybrid.model import HybridModel, hybrid_module
+from pumptrack.hybrid_model import HybridModel, hybrid_module
 from pumptrack.scenarios import roller_benchmark as bench
 from tests.conftest import needs_native
 

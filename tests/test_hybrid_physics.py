@@ -15,9 +15,9 @@ import sympy as sp
 from scipy.integrate import simpson
 
 from pumptrack import dynamics, layout, tracks
-from pumptrack.hybrid.inputs import InputSchedule
-from pumptrack.hybrid.model import HybridModel, embed
-from pumptrack.hybrid.simulator import FLIGHT, GROUND, LANDING, HybridSettings, simulate
+from pumptrack.event_rollout import FLIGHT, GROUND, LANDING, HybridSettings, simulate
+from pumptrack.hybrid_model import HybridModel, embed
+from pumptrack.input_schedule import InputSchedule
 from pumptrack.scenarios import roller_benchmark as bench
 from pumptrack.sources import BUILTIN_TRACKS
 
@@ -222,7 +222,7 @@ def test_with_rolling_and_air_losses_lift_off_and_the_energy_account_hold() -> N
     """Air drag acts on the rider in flight as on the ground, rolling resistance only on the
     ground: lift-off is still where the flight's gap'' = -N / (M nu_z) crosses 0, and
     Delta(K + U) = rider's work - rolling and air losses - landings' losses over a ride."""
-    from pumptrack.hybrid import output
+    from pumptrack import hybrid_output
     from pumptrack.loss_presets import preset
     from pumptrack.params import Params
 
@@ -238,7 +238,7 @@ def test_with_rolling_and_air_losses_lift_off_and_the_energy_account_hold() -> N
     schedule = InputSchedule(np.array([0.0, 0.1, 0.3]), np.array([8.0, -4.0, 0.0]))
     run = simulate(model, bench.X0, schedule, HybridSettings(target=bench.TARGET))
     assert any(e.kind == LANDING for e in run.events)
-    tab = output.table(model, run)
-    energy = output.summarize(model, run, tab, HybridSettings(), {})["energy"]
+    tab = hybrid_output.table(model, run)
+    energy = hybrid_output.summarize(model, run, tab, HybridSettings(), {})["energy"]
     assert energy["rolling_and_air_J"] > 20.0 and abs(energy["rider_work_J"]) > 20.0
     assert abs(energy["balance_residual_J"]) < 1e-5 * energy["rolling_and_air_J"]

@@ -13,11 +13,9 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from pumptrack import dynamics, tracks
-from pumptrack.hybrid import cli, inputs
-from pumptrack.hybrid.inputs import InputSchedule
-from pumptrack.hybrid.model import HybridModel
-from pumptrack.hybrid.simulator import (
+from pumptrack import dynamics, input_schedule, tracks
+from pumptrack import simulate as simulate_cli
+from pumptrack.event_rollout import (
     LANDING,
     LIFT_OFF,
     HybridSettings,
@@ -25,6 +23,8 @@ from pumptrack.hybrid.simulator import (
     simulate,
     start_state,
 )
+from pumptrack.hybrid_model import HybridModel
+from pumptrack.input_schedule import InputSchedule
 from pumptrack.rollout import simulate as simulate_ground
 from pumptrack.scenarios import roller_benchmark as bench
 from pumptrack.sources import REPO
@@ -142,7 +142,7 @@ def test_bad_settings_and_starts_are_refused() -> None:
 )  # fmt: skip
 def test_the_command_line_refuses_bad_input_in_one_line(args, message, tmp_path, capsys) -> None:
     out = tmp_path / "out"
-    assert cli.main([*args, "--out", str(out), "--quiet"]) == 2
+    assert simulate_cli.main([*args, "--out", str(out), "--quiet"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("error: ") and "\n" not in err and message in err
     assert not (out / "summary.json").exists()
@@ -154,7 +154,9 @@ def test_a_malformed_input_file_is_refused(tmp_path, capsys) -> None:
     for text, message in cases:
         path = tmp_path / "u.csv"
         path.write_text(text)
-        code = cli.main(["--track", "rollers", "--u", str(path), "--out", str(tmp_path / "o")])
+        code = simulate_cli.main(
+            ["--track", "rollers", "--u", str(path), "--out", str(tmp_path / "o")]
+        )
         err = capsys.readouterr().err.strip()
         assert code == 2 and err.startswith("error: --u") and message in err
 
@@ -163,7 +165,7 @@ def test_an_events_two_rows_replay_with_the_later_value(tmp_path) -> None:
     """A trajectory.csv gives two rows at an event's time: the later one holds from then on."""
     path = tmp_path / "u.csv"
     path.write_text("t,u\n0,1\n0.5,2\n0.5,3\n1,4\n")
-    schedule = inputs.read(path)
+    schedule = input_schedule.read(path)
     assert [schedule.at(t) for t in (0.0, 0.49, 0.5, 0.9, 1.0)] == [1, 1, 3, 3, 4]
 
 
@@ -186,9 +188,11 @@ def test_the_command_writes_phases_events_and_the_time_to_target(tmp_path) -> No
     assert summary["phases"][1]["t0"] == summary["events"][0]["t"]
     assert 1.0 < summary["time_to_target"] < 2.0 and summary["end"] == "target"
     masses = {k: summary["params"][k] for k in ("m_b", "m_r", "g_grav")}
-    assert masses == {"m_b": 15.0, "m_r": 75.0, "g_grav": 9.81} == {
-        k: summary["scenario"]["params"][k] for k in masses
-    }
+    assert (
+        masses
+        == {"m_b": 15.0, "m_r": 75.0, "g_grav": 9.81}
+        == {k: summary["scenario"]["params"][k] for k in masses}
+    )
     assert summary["params"]["c_rr"] == summary["params"]["CdA"] == 0.0  # the follow-up's
     with (out / "trajectory.csv").open() as f:
         rows = list(csv.DictReader(f))
@@ -205,7 +209,7 @@ def test_an_input_file_is_replayed(rollers: HybridModel, tmp_path) -> None:
     path = tmp_path / "u.csv"
     path.write_text("t,u\n0,5\n0.05,-3\n0.1,0\n")
     out = tmp_path / "o"
-    assert cli.main(["--scenario", "roller-benchmark", "--jumps", "--t-end", "0.3", "--u",
+    assert simulate_cli.main(["--scenario", "roller-benchmark", "--jumps", "--t-end", "0.3", "--u",
                      str(path), "--out", str(out), "--quiet", "--no-figures"]) == 0  # fmt: skip
     with (out / "trajectory.csv").open() as f:
         rows = list(csv.DictReader(f))
@@ -224,6 +228,6 @@ def test_jumps_need_a_line_that_runs_forward(tmp_path, capsys) -> None:
     text = ('name = "back"\ndescription = "rollers towards -x"\nclosed = false\nlength = "3"\n'
             'centreline = ["-s", "0", "0.1*sin(s)"]\nrider = "vertical"\n')  # fmt: skip
     path.write_text(text)
-    assert cli.main(["--track", str(path), "--jumps", "--out", str(tmp_path / "o")]) == 2
+    assert simulate_cli.main(["--track", str(path), "--jumps", "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert "does not run forward in x" in err and err.count("\n") == 1

@@ -8,11 +8,9 @@ import json
 import numpy as np
 import pytest
 
-from pumptrack import ocp, solve, tracks
-from pumptrack.hybrid import cli as simulate_cli
-from pumptrack.hybrid import jump_solve, jump_starts
-from pumptrack.hybrid.model import HybridModel
-from pumptrack.hybrid.simulator import FLIGHT, GROUND, LANDING
+from pumptrack import jump_search, jump_starts, ocp, simulate, solve, tracks
+from pumptrack.event_rollout import FLIGHT, GROUND, LANDING
+from pumptrack.hybrid_model import HybridModel
 from pumptrack.problem import OcpSettings
 from pumptrack.scenarios import roller_benchmark as bench
 
@@ -28,16 +26,16 @@ def settings() -> OcpSettings:
 
 
 @pytest.fixture(scope="module")
-def solution(settings: OcpSettings) -> jump_solve.JumpSolution:
-    return jump_solve.solve_with_jumps(settings)
+def solution(settings: OcpSettings) -> jump_search.JumpSolution:
+    return jump_search.solve_with_jumps(settings)
 
 
-def _by_start(solution: jump_solve.JumpSolution, start: str) -> jump_solve.JumpSolution:
+def _by_start(solution: jump_search.JumpSolution, start: str) -> jump_search.JumpSolution:
     return next(c for c in solution.candidates if c.start == start)
 
 
 def test_every_sequence_optimum_keeps_its_constraints(
-    solution: jump_solve.JumpSolution, settings: OcpSettings
+    solution: jump_search.JumpSolution, settings: OcpSettings
 ) -> None:
     """Defects <= 1e-8, N >= 0 at the ground stages, gap >= 0 at the flight stages, the
     lift-off's N falling through 0, landing on the surface from above, the target reached."""
@@ -61,7 +59,7 @@ def test_every_sequence_optimum_keeps_its_constraints(
 
 
 def test_the_passive_sequence_flies_and_loses_energy_at_landing(
-    solution: jump_solve.JumpSolution,
+    solution: jump_search.JumpSolution,
 ) -> None:
     """The optimum over ground-flight-ground flies (not a vanished phase) and its landing costs
     the energy the impact law gives (K+ - K- < 0, the run's energy account closes)."""
@@ -74,7 +72,7 @@ def test_the_passive_sequence_flies_and_loses_energy_at_landing(
 
 
 def test_replay_through_the_simulator_agrees(
-    solution: jump_solve.JumpSolution, settings: OcpSettings
+    solution: jump_search.JumpSolution, settings: OcpSettings
 ) -> None:
     """With the optimum's own steps the simulator integrates exactly what the NLP did, so T and
     the events agree to what the defects left (each <= max_defect, N of them, amplified at most
@@ -87,20 +85,20 @@ def test_replay_through_the_simulator_agrees(
         r = c.result
         modes = tuple(ph.mode for ph in r.phases)
         tol = 1e-9 + 10 * sum(r.plan.intervals) * r.max_defect  # 1e-9 .. 5e-7 measured
-        same = jump_solve.replay(model, r, settings)
+        same = jump_search.replay(model, r, settings)
         assert jump_starts.phases_of(same)[0] == modes
         assert same.time_to_target == pytest.approx(r.T, abs=tol if c.start != "grazing" else 1e-6)
         if c.start != "grazing":
             for a, b in zip(c.run.events, same.events, strict=True):
                 assert a.kind == b.kind and abs(a.t - b.t) < tol
         half = min(ph.T / ph.u.size for ph in r.phases) / 2
-        fine = jump_solve.replay(model, r, settings, h=half)
+        fine = jump_search.replay(model, r, settings, h=half)
         assert jump_starts.phases_of(fine)[0] == modes
         assert abs(fine.time_to_target - r.T) < 1e-6
 
 
 def test_optimum_beats_passive_and_matches_the_ground_only_solver(
-    solution: jump_solve.JumpSolution, settings: OcpSettings
+    solution: jump_search.JumpSolution, settings: OcpSettings
 ) -> None:
     """Every sequence's optimum beats the passive ride (1.398 s); the optimum with flight allowed
     is no slower than the ground-only one of pumptrack.ocp (N >= 0, a different NLP), and its
@@ -119,7 +117,7 @@ def test_optimum_beats_passive_and_matches_the_ground_only_solver(
     ("extra", "message"),
     [
         (["--objective", "distance"], "--jumps needs --objective min-time"),
-        (["--no-lift-off"], "--no-lift-off forbids the flights"),
+        (["--animate"], "--animate is not supported with --jumps"),
         (["--solver", "fatrop"], "fatrop"),
         (["--track", "paper"], "no flight on track 'paper'"),
     ],
@@ -148,7 +146,7 @@ def test_command_line_writes_a_replayable_optimum(tmp_path, capsys) -> None:
     assert header[:2] == ["t", "phase"]
     h = summary["replay"]["h"]
     again = tmp_path / "replay"
-    assert simulate_cli.main(["--scenario", "roller-benchmark", "--jumps", "--quiet",
+    assert simulate.main(["--scenario", "roller-benchmark", "--jumps", "--quiet",
                               "--no-figures", "--u", str(out / "trajectory.csv"), "--h", str(h),
                               "--out", str(again)]) == 0  # fmt: skip
     replayed = json.loads((again / "summary.json").read_text())

@@ -15,10 +15,10 @@ import matplotlib as mpl
 import numpy as np
 from matplotlib.figure import Figure
 
+from pumptrack.event_rollout import FLIGHT, LANDING, LIFT_OFF, HybridRun
 from pumptrack.figure_kit import STYLE, save
-from pumptrack.hybrid.model import HybridModel
-from pumptrack.hybrid.output import RunTable
-from pumptrack.hybrid.simulator import FLIGHT, LANDING, LIFT_OFF, HybridRun
+from pumptrack.hybrid_model import HybridModel
+from pumptrack.hybrid_output import RunTable
 
 GROUND_COLOUR = "#1f4e79"
 FLIGHT_COLOUR = "#d95f02"

@@ -12,9 +12,9 @@ from pathlib import Path
 import numpy as np
 
 from pumptrack import dynamics, layout
-from pumptrack.hybrid.model import HybridModel, ground_part
-from pumptrack.hybrid.output import RunTable
-from pumptrack.hybrid.simulator import GROUND, HybridRun
+from pumptrack.event_rollout import GROUND, HybridRun
+from pumptrack.hybrid_model import HybridModel, ground_part
+from pumptrack.hybrid_output import RunTable
 from pumptrack.view import heading, page
 from pumptrack.view.scene import compose
 

@@ -18,7 +18,7 @@ import casadi as ca
 
 from pumptrack import layout
 from pumptrack.casadi_model import model_functions, path_step
-from pumptrack.hybrid.model import hybrid_module
+from pumptrack.hybrid_model import hybrid_module
 from pumptrack.integrator import STAGE_OFFSETS, STAGE_WEIGHTS
 from pumptrack.params import Params
 from pumptrack.tracks import Track
@@ -35,9 +35,11 @@ def _sx_kernel(name: str, z: ca.SX, track: Track, params: Params, e: float) -> l
     return getattr(hybrid_module(), name)(zs, jet, list(params.as_array()), [e], ca)
 
 
-def flight_step(params: Params, track: Track) -> ca.Function:
-    """(x_f[6], u, dt) -> (x_f(t + dt)[6], gap at the four RK4 stages[4]): one RK4 step of the
-    flight dynamics of free size dt (the integrator's tableau, pumptrack.integrator)."""
+def flight_step(params: Params, track: Track, power: bool = False) -> ca.Function:
+    """(x_f[6], u, dt) -> (x_f(t + dt)[6], gap at the four RK4 stages[4], and with ``power``
+    the link power there[4]): one RK4 step of the flight dynamics of free size dt (the
+    integrator's tableau, pumptrack.integrator). Without ``power`` the function holds no
+    P_link at all (a limit that is off costs nothing)."""
     x, u, dt = ca.SX.sym("x", NF), ca.SX.sym("u"), ca.SX.sym("dt")
     offset = layout.HYBRID_KERNEL_OUTPUTS["flight_rhs"]["f"][0]
 
@@ -46,15 +48,23 @@ def flight_step(params: Params, track: Track) -> ca.Function:
             offset : offset + NF
         ]
 
-    slopes, gaps, slope = [], [], None
+    def link_power(w: ca.SX) -> ca.SX:
+        at = layout.HYBRID_KERNEL_OUTPUTS["flight_kinematics"]["P_link"][0]
+        return _sx_kernel("flight_kinematics", ca.vertcat(w, u), track, params, 0.0)[at]
+
+    slopes, gaps, powers, slope = [], [], [], None
     for off in STAGE_OFFSETS:
         w = x if slope is None else x + off * dt * slope
         gaps.append(w[layout.FLIGHT_GAP])
+        if power:
+            powers.append(link_power(w))
         slope = f(w)
         slopes.append(slope)
     x_next = x + dt * sum((wt * k for wt, k in zip(STAGE_WEIGHTS, slopes, strict=True)), ca.SX(0))
-    return ca.Function("flight_step", [x, u, dt], [x_next, ca.vertcat(*gaps)],
-                       ["x", "u", "dt"], ["x_next", "gap"])  # fmt: skip
+    outputs, names = [x_next, ca.vertcat(*gaps)], ["x_next", "gap"]
+    if power:
+        outputs, names = [*outputs, ca.vertcat(*powers)], [*names, "P_link"]
+    return ca.Function("flight_step", [x, u, dt], outputs, ["x", "u", "dt"], names)
 
 
 def landing(params: Params, track: Track) -> ca.Function:
@@ -85,9 +95,12 @@ class PhaseFunctions:
         return self.ground_path(x, u, 1.0)[PATH_N]
 
 
-def phase_functions(params: Params, track: Track, backend: str = "native") -> PhaseFunctions:
-    """The ground (native, or SX on the Python backend), flight and landing functions."""
+def phase_functions(
+    params: Params, track: Track, backend: str = "native", power: bool = False
+) -> PhaseFunctions:
+    """The ground (native, or SX on the Python backend), flight (with the link power at its
+    stages if ``power``) and landing functions."""
     ground = model_functions(params, 0.01, backend, track)
     path = path_step(params, 0.01, ground.backend, track, free=True)
-    return PhaseFunctions(ground.step, path, flight_step(params, track), landing(params, track),
-                          ground.backend)  # fmt: skip
+    flight = flight_step(params, track, power)
+    return PhaseFunctions(ground.step, path, flight, landing(params, track), ground.backend)

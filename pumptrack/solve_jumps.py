@@ -1,6 +1,6 @@
 """``python -m pumptrack.solve ... --objective min-time --jumps``: minimum time with flight.
 
-Solves :func:`pumptrack.hybrid.jump_solve.solve_with_jumps`, compares with the ground-only
+Solves :func:`pumptrack.jump_search.solve_with_jumps`, compares with the ground-only
 optima of :mod:`pumptrack.ocp` on the same target (the ground held down, N >= 0: what
 ``--no-lift-off`` solves; and the ground allowed to pull: plain min-time), and writes to --out:
 trajectory.csv (the hybrid columns with ``phase``; replays through ``pumptrack.simulate --u``),
@@ -15,19 +15,15 @@ import sys
 import time
 from pathlib import Path
 
-from pumptrack import ocp, provenance
+from pumptrack import hybrid_output, ocp, provenance
 from pumptrack.cli_common import InputError
-from pumptrack.hybrid import output
-from pumptrack.hybrid.jump_solve import JumpSolution, replay, solve_with_jumps
-from pumptrack.hybrid.model import HybridModel, flight_unsupported
-from pumptrack.hybrid.simulator import H_DEFAULT, HybridRun, HybridSettings
+from pumptrack.event_rollout import H_DEFAULT, HybridRun, HybridSettings
+from pumptrack.hybrid_model import HybridModel, flight_unsupported
+from pumptrack.jump_search import JumpSolution, replay, solve_with_jumps
 from pumptrack.problem import OcpSettings
 
 #: Options a solve with jumps does not take, and why.
 REFUSED = {
-    "no_lift_off": "--no-lift-off forbids the flights --jumps allows (drop one of them)",
-    "grip": "--grip is not supported with --jumps",
-    "max_power": "--max-power is not supported with --jumps",
     "warm_start": "--warm-start is not supported with --jumps",
     "animate": "--animate is not supported with --jumps",
     "laps": "--jumps solves min-time to a target, not laps",
@@ -100,23 +96,29 @@ def summarize(model: HybridModel, sol: JumpSolution, settings: OcpSettings,
     r = sol.result
     fine_h = min(H_DEFAULT, min(p.T / p.u.size for p in r.phases) / 2)
     fine = replay(model, r, settings, h=fine_h)
-    tab = output.table(model, sol.run)
+    tab = hybrid_output.table(model, sol.run)
     hs = HybridSettings(h=max(p.T / p.u.size for p in r.phases), e=0.0, target=settings.target)
     extra = {
         "objective_kind": "min-time",
         "jumps": True,
         "T": r.T,
-        "ocp": {"status": r.status, "success": r.success, "iterations": r.iterations,
-                "iterations_all_rounds": sum(x.iterations for c in sol.candidates
-                                             for x in c.rounds),
-                "solve_seconds": r.solve_seconds, "build_seconds": r.build_seconds,
-                "solve_seconds_all": sum(x.solve_seconds for c in sol.candidates
-                                         for x in c.rounds),
-                "max_defect": r.max_defect, "min_normal_force_N": r.min_normal_force,
-                "min_gap_m": None if r.min_gap == float("inf") else r.min_gap,
-                "lift_off_normal_N": r.lift_off_normal, "intervals": list(r.plan.intervals),
-                "phase_durations": [ph.T for ph in r.phases], "start": sol.start,
-                "consistent": sol.consistent},  # fmt: skip
+        "ocp": {
+            "status": r.status,
+            "success": r.success,
+            "iterations": r.iterations,
+            "iterations_all_rounds": sum(x.iterations for c in sol.candidates for x in c.rounds),
+            "solve_seconds": r.solve_seconds,
+            "build_seconds": r.build_seconds,
+            "solve_seconds_all": sum(x.solve_seconds for c in sol.candidates for x in c.rounds),
+            "max_defect": r.max_defect,
+            "min_normal_force_N": r.min_normal_force,
+            "min_gap_m": None if r.min_gap == float("inf") else r.min_gap,
+            "lift_off_normal_N": r.lift_off_normal,
+            "intervals": list(r.plan.intervals),
+            "phase_durations": [ph.T for ph in r.phases],
+            "start": sol.start,
+            "consistent": sol.consistent,
+        },  # fmt: skip
         "sequences": [_candidate(c) for c in sol.candidates],
         "replay": _agreement(sol.run, sol.replay, hs.h),
         "replay_fine": _agreement(sol.run, fine, fine_h),
@@ -125,7 +127,7 @@ def summarize(model: HybridModel, sol: JumpSolution, settings: OcpSettings,
         "settings_ocp": settings.as_dict(),
         "provenance": provenance.record(settings.track.spec.digest, argv),
     }
-    return output.summarize(model, sol.run, tab, hs, extra)
+    return hybrid_output.summarize(model, sol.run, tab, hs, extra)
 
 
 def table(summary: dict) -> str:
@@ -136,10 +138,12 @@ def table(summary: dict) -> str:
     lines += [
         f"minimal time with flight allowed: T = {summary['T']:.6f} s ({len(summary['events'])} "
         f"events; from the {o['start']} start)",
-        *(f"  from the {c['start']} start: T = {c['T']:.6f} s, "
-          f"{sum(1 for p in c['phases'] if p['mode'] == 'flight')} flights, "
-          f"{'consistent' if c['consistent'] else 'NOT consistent'}"
-          for c in summary["sequences"]),
+        *(
+            f"  from the {c['start']} start: T = {c['T']:.6f} s, "
+            f"{sum(1 for p in c['phases'] if p['mode'] == 'flight')} flights, "
+            f"{'consistent' if c['consistent'] else 'NOT consistent'}"
+            for c in summary["sequences"]
+        ),
         f"passive: {summary['passive']['time_to_target']:.6f} s; ground only, held down: "
         f"{_t(g['no_lift_off']['T'])}; ground pulling: {_t(g['ground_pulls']['T'])}",
         "replay through the simulator: T differs by "
@@ -156,7 +160,7 @@ def _t(v: float | None, form: str = ".6f", missing: str = "infeasible") -> str:
 
 
 def report(summary: dict, figures: list[str]) -> str:
-    """report.md: the terminal lines and the figure."""
+    """report.md: the terminal lines and the ride_figures."""
     images = "".join(f"\n![{name}]({name})\n" for name in figures if name.endswith(".png"))
     return f"# Minimum time with jumps\n\n```\n{table(summary)}\n```\n{images}"
 
@@ -164,10 +168,10 @@ def report(summary: dict, figures: list[str]) -> str:
 def _viewer(out: Path, model: HybridModel, sol: JumpSolution) -> list[str]:
     """ride.html of the optimum (skipped with a line when the viewer cannot be written)."""
     # lazy: the viewer reads plotly's bundle, only when a ride is written
-    from pumptrack.hybrid import viewer
+    from pumptrack.view import hybrid as hybrid_view
 
     try:
-        return viewer.write(out, model, sol.run, output.table(model, sol.run))
+        return hybrid_view.write(out, model, sol.run, hybrid_output.table(model, sol.run))
     except RuntimeError as exc:  # e.g. the plotly package missing: the results stand
         print(f"pumptrack: ride.html not written: {exc}", file=sys.stderr)
         return []
@@ -192,18 +196,22 @@ def run(opts: dict, settings: OcpSettings) -> int:
     summary = summarize(model, sol, settings, _ground_only(settings, opts["backend"]),
                         opts.get("argv"))  # fmt: skip
     summary["wall_seconds"] = time.perf_counter() - start
-    output.write_trajectory(out / "trajectory.csv", model, sol.run, output.table(model, sol.run))
-    output.write_summary(out / "summary.json", summary)
+    hybrid_output.write_trajectory(
+        out / "trajectory.csv", model, sol.run, hybrid_output.table(model, sol.run)
+    )
+    hybrid_output.write_summary(out / "summary.json", summary)
     written = ["trajectory.csv", "summary.json"]
     written += _viewer(out, model, sol)
     if opts["figures"]:
         # lazy: matplotlib (0.5 s to import), only for a run with figures
-        from pumptrack.hybrid import figure
+        from pumptrack import ride_figures
 
         rides = [("passive", sol.passive)]
         rides += [(f"optimum, {len(c.run.events) // 2} flight(s) (from the {c.start} start)",
                    c.run) for c in sol.candidates if c.result.success]  # fmt: skip
-        names = figure.write_rides(out, model, [(n, r, output.table(model, r)) for n, r in rides])
+        names = ride_figures.write_rides(
+            out, model, [(n, r, hybrid_output.table(model, r)) for n, r in rides]
+        )
         (out / "report.md").write_text(report(summary, names), encoding="utf-8")
         written += [*names, "report.md"]
     print(table(summary))

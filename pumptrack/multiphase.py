@@ -15,7 +15,7 @@ The lift-off rows say that the ground lets go when it would have to pull: N has 
 the end of the ground phase (u continuous), or it jumps through 0 when u switches there (the
 rider unweights the bike: N is affine in u); the flight then starts with gap'' >= 0, as
 ``gap'' = -N / ((m_b + m_r) nu_z)`` at a ground state. The sequence (modes and intervals) is
-given; :mod:`pumptrack.hybrid.jump_solve` takes it from the passive run and updates it.
+given; :mod:`pumptrack.jump_search` takes it from the passive run and updates it.
 The solver is IPOPT (exact Hessian): fatrop's stage structure wants one state size.
 """
 
@@ -23,20 +23,21 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import casadi as ca
 import numpy as np
 
 from pumptrack import layout, path_constraints
 from pumptrack.arrays import FloatArray
-from pumptrack.hybrid.ocp_functions import PhaseFunctions
-from pumptrack.hybrid.simulator import FLIGHT, GROUND
+from pumptrack.event_rollout import FLIGHT, GROUND
+from pumptrack.limits import PathLimits
 from pumptrack.nlp import Progress, nlpsol_options
+from pumptrack.phase_functions import PhaseFunctions
 from pumptrack.problem import MIN_STEP, OcpSettings
 
-#: The kinds of constraint rows.
-DEFECT, GROUND_N, FLIGHT_GAP, JUNCTION, LIFT_OFF_N = range(5)
+#: The kinds of constraint rows (PATH: the settings' other limits, grip and power).
+DEFECT, GROUND_N, FLIGHT_GAP, JUNCTION, LIFT_OFF_N, PATH = range(6)
 #: Fewest shooting intervals of a phase.
 MIN_PHASE_INTERVALS = 8
 GROUND_IN_FLIGHT = list(layout.GROUND_IN_FLIGHT)
@@ -124,18 +125,32 @@ def pack(phases: list[PhaseValues]) -> FloatArray:
     return np.concatenate(parts)
 
 
-def _phase_rows(fns: PhaseFunctions, ph: _Symbols) -> list[tuple[ca.MX, float, float, int]]:
-    """A phase's defect and path rows: (expression, lower, upper, kind)."""
+def ground_limits(limits: PathLimits) -> PathLimits:
+    """The limits of a ground phase: the settings', with the floor on N at least 0 (the ground
+    only pushes: where it would have to pull, the bike flies)."""
+    return replace(limits, min_normal_force=max(0.0, limits.min_normal_force or 0.0))
+
+
+def _phase_rows(
+    settings: OcpSettings, fns: PhaseFunctions, ph: _Symbols
+) -> list[tuple[ca.MX, float, float, int]]:
+    """A phase's defect and path rows, (expression, lower, upper, kind): on the ground the
+    settings' limits at every RK4 stage (N >= max(0, N_min) first, then the grip and the link
+    power), in flight the gap >= 0 and the link power."""
     n = ph.U.shape[1]
     H = ca.repmat(ph.T / n, 1, n)
     if ph.mode == GROUND:
         x_next = fns.ground_step.map(n)(ph.X[:, :n], ph.U, H)
-        normal = path_constraints.stage_quantities(fns.ground_path, ph.X, ph.U, H)["N"]
-        path = (ca.vec(normal), 0.0, np.inf, GROUND_N)
+        q = path_constraints.stage_quantities(fns.ground_path, ph.X, ph.U, H)
+        rows = path_constraints.limit_rows(ground_limits(settings.limits), q)
+        path = [(ca.vec(e), lo, hi, GROUND_N if k == 0 else PATH)
+                for k, (e, lo, hi) in enumerate(rows)]  # fmt: skip
     else:
-        x_next, gaps = fns.flight.map(n)(ph.X[:, :n], ph.U, H)
-        path = (ca.vec(gaps), 0.0, np.inf, FLIGHT_GAP)
-    return [(ca.vec(ph.X[:, 1:] - x_next), 0.0, 0.0, DEFECT), path]
+        x_next, gaps, *power = fns.flight.map(n)(ph.X[:, :n], ph.U, H)
+        path = [(ca.vec(gaps), 0.0, np.inf, FLIGHT_GAP)]
+        if settings.max_power is not None:
+            path.append((ca.vec(power[0]), -np.inf, settings.max_power, PATH))
+    return [(ca.vec(ph.X[:, 1:] - x_next), 0.0, 0.0, DEFECT), *path]
 
 
 def _junction_rows(
@@ -199,7 +214,7 @@ def build(
     w = ca.vertcat(*parts)
     rows = []
     for ph in phases:
-        rows += _phase_rows(fns, ph)
+        rows += _phase_rows(settings, fns, ph)
     for a, b in zip(phases, phases[1:], strict=False):
         rows += _junction_rows(fns, a, b)
     g = ca.vertcat(*(r[0] for r in rows))
@@ -236,6 +251,8 @@ class JumpResult:
     max_defect: float  #: largest continuity or junction defect
     min_normal_force: float  #: smallest N at the ground phases' RK4 stages [N]
     min_gap: float  #: smallest gap at the flight phases' RK4 stages [m] (inf: no flight)
+    #: largest violation of the settings' other limits (grip, link power) at the stages
+    max_path_violation: float
     lift_off_normal: list[tuple[float, float]]  #: per lift-off: N with the last ground u, next u
 
     @property
@@ -273,5 +290,8 @@ def solve(nlp: JumpNlp, guess: list[PhaseValues]) -> JumpResult:
         max_defect=float(np.max(np.abs(g[equal]), initial=0.0)),
         min_normal_force=float(np.min(g[kinds == GROUND_N], initial=np.inf)),
         min_gap=float(np.min(g[kinds == FLIGHT_GAP], initial=np.inf)),
+        max_path_violation=float(
+            np.max(np.maximum(nlp.lbg - g, g - nlp.ubg)[kinds == PATH], initial=0.0)
+        ),
         lift_off_normal=[(float(a), float(b)) for a, b in lift],
     )

@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from pumptrack import dynamics, layout
-from pumptrack.hybrid.model import HybridModel
-from pumptrack.hybrid.simulator import FLIGHT, GROUND, LANDING, HybridRun, HybridSettings
+from pumptrack.event_rollout import FLIGHT, GROUND, LANDING, HybridRun, HybridSettings
+from pumptrack.hybrid_model import HybridModel
 
 
 @dataclass(frozen=True)

@@ -1,10 +1,10 @@
 """Minimum time with jumps: the phase sequence updated until the optimum and its replay agree.
 
-1. A start gives the first sequence and the initial guess (:mod:`pumptrack.hybrid.jump_starts`):
+1. A start gives the first sequence and the initial guess (:mod:`pumptrack.jump_starts`):
    the passive ride with its lift-offs (ground, flight, ground, ...), the passive ride held on
    the ground (one ground phase: the optimum that never flies) and the ground-only optimum with
    its N = 0 arcs as flights at gap = 0.
-2. The multi-phase NLP over that sequence is solved (:mod:`pumptrack.hybrid.ocp`).
+2. The multi-phase NLP over that sequence is solved (:mod:`pumptrack.multiphase`).
 3. The optimal u is replayed through the event-driven simulator with its step no shorter than
    the optimum's, so that it takes exactly the optimum's RK4 steps (it never steps across a
    switch of u) and locates lift-off and landing by root finding on them.
@@ -25,12 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pumptrack.dynamics import Backend
-from pumptrack.hybrid.inputs import InputSchedule
-from pumptrack.hybrid.jump_starts import Start, from_run, phases_of, starts
-from pumptrack.hybrid.model import HybridModel, embed
-from pumptrack.hybrid.ocp import JumpResult, PhasePlan, build, solve
-from pumptrack.hybrid.ocp_functions import PhaseFunctions, phase_functions
-from pumptrack.hybrid.simulator import (
+from pumptrack.event_rollout import (
     GROUND,
     LANDING,
     LIFT_OFF,
@@ -40,6 +35,11 @@ from pumptrack.hybrid.simulator import (
     Phase,
     simulate,
 )
+from pumptrack.hybrid_model import HybridModel, embed
+from pumptrack.input_schedule import InputSchedule
+from pumptrack.jump_starts import Start, from_run, phases_of, starts
+from pumptrack.multiphase import JumpResult, PhasePlan, build, solve
+from pumptrack.phase_functions import PhaseFunctions, phase_functions
 from pumptrack.problem import OcpSettings
 
 #: Most rounds of sequence updates.
@@ -172,10 +172,12 @@ def solve_with_jumps(
     max_rounds: int = MAX_ROUNDS,
 ) -> JumpSolution:
     """Minimum time to settings.target with flight phases allowed (module docstring): the
-    best consistent optimum over the starts (:mod:`pumptrack.hybrid.jump_starts`)."""
+    best consistent optimum over the starts (:mod:`pumptrack.jump_starts`)."""
     say = say or (lambda _: None)
     model = HybridModel(settings.track, settings.params, backend)
-    fns = phase_functions(settings.params, settings.track, model.backend)
+    fns = phase_functions(
+        settings.params, settings.track, model.backend, power=settings.max_power is not None
+    )
     todo = starts(model, settings, model.backend)
     passive = todo[0].run
     assert passive is not None

@@ -28,8 +28,8 @@ import numpy as np
 from scipy.optimize import brentq
 
 from pumptrack import layout
-from pumptrack.hybrid.inputs import InputSchedule
-from pumptrack.hybrid.model import HybridModel, embed, ground_part
+from pumptrack.hybrid_model import HybridModel, embed, ground_part
+from pumptrack.input_schedule import InputSchedule
 
 GROUND, FLIGHT = "ground", "flight"
 LIFT_OFF, LANDING = "lift-off", "landing"

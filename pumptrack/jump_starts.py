@@ -19,9 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pumptrack import dynamics, layout, ocp
-from pumptrack.hybrid.model import HybridModel, embed, ground_part
-from pumptrack.hybrid.ocp import PhasePlan, PhaseValues
-from pumptrack.hybrid.simulator import (
+from pumptrack.event_rollout import (
     FLIGHT,
     GROUND,
     HybridRun,
@@ -29,6 +27,8 @@ from pumptrack.hybrid.simulator import (
     Phase,
     simulate,
 )
+from pumptrack.hybrid_model import HybridModel, embed, ground_part
+from pumptrack.multiphase import PhasePlan, PhaseValues
 from pumptrack.problem import OcpSettings
 
 #: A phase of a run shorter than this [s] does not count (a lift-off at the landing instant).

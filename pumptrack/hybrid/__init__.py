@@ -1,1 +1,0 @@
-"""Hybrid dynamics: ground and flight phases with landing impacts (issue 12)."""
