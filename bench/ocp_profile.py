@@ -12,10 +12,9 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
-import numpy as np
-
 from bench.paths import REPO
 from bench.plan import Plan
+from pumptrack.guess import Guess
 from pumptrack.nlp import build_nlp
 from pumptrack.ocp import solve
 from pumptrack.problem import OcpSettings
@@ -40,7 +39,7 @@ IPOPT_TIMING = re.compile(r"^\s*(\w[\w ]*?)\.{2,}:.*wall:\s*([\d.]+)\)", re.MULT
 
 
 def ipopt_timing(
-    settings: OcpSettings, guess: tuple[np.ndarray, np.ndarray], repeats: int
+    settings: OcpSettings, guess: Guess, repeats: int
 ) -> dict[str, float]:
     """IPOPT's own timing statistics [s, wall] of native solves, median per entry."""
     extra = {"ipopt": {"print_level": 3, "print_timing_statistics": "yes"}}
@@ -54,7 +53,8 @@ def ipopt_timing(
 
 
 PERF_LINE = re.compile(r"^\s*([\d.]+)%\s+(\S+)", re.MULTILINE)
-PROFILE_SNIPPET = """from pumptrack.initial_guesses import passive_guess
+PROFILE_SNIPPET = """from pumptrack.guess import Guess
+from pumptrack.initial_guesses import passive_guess
 from pumptrack.nlp import build_nlp
 from pumptrack.ocp import solve
 from pumptrack.problem import OcpSettings

@@ -7,14 +7,13 @@ import tempfile
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
-
 from bench.ocp_contenders import OCP_BASELINE, OcpContender, build_in, ocp_contenders
 from bench.ocp_profile import ipopt_timing, perf_profile
 from bench.plan import Plan
 from bench.previous import PAPER_RTOL, PREVIOUS_RUN
 from bench.timing import Run, alternate, stat
 from pumptrack import native
+from pumptrack.guess import Guess
 from pumptrack.initial_guesses import passive_guess
 from pumptrack.nlp import NLP_FUNCTIONS, build_nlp
 from pumptrack.ocp import solve
@@ -24,7 +23,7 @@ from pumptrack.problem import OcpSettings
 OBJECTIVE_RTOL = 1e-6
 
 
-def ocp_run(c: OcpContender, settings: OcpSettings, guess: tuple[np.ndarray, np.ndarray]) -> Run:
+def ocp_run(c: OcpContender, settings: OcpSettings, guess: Guess) -> Run:
     """One sample: build the solver, solve from ``guess``, split the time."""
 
     def run() -> dict[str, float]:

@@ -42,7 +42,7 @@ from pumptrack.figure_kit import (
 from pumptrack.nlp import OcpResult
 from pumptrack.passive import PassiveRun
 from pumptrack.scenario import Scenario
-from pumptrack.trajectory import states_at
+from pumptrack.trajectory import values_at
 from pumptrack.view.scene import ribbon, surface_span
 
 #: The share of the weight the ground must carry for the grip panel to draw S, T over N.
@@ -54,7 +54,7 @@ def _until_target(run: PassiveRun) -> tuple[FloatArray, FloatArray]:
     if run.time_to_target is None:
         return t, x
     keep = t < run.time_to_target
-    x_end = states_at(run.time_to_target, t, x)
+    x_end = values_at(run.time_to_target, t, x)
     return np.append(t[keep], run.time_to_target), np.vstack([x[keep], x_end])
 
 

@@ -8,7 +8,7 @@ from pumptrack.nlp import OcpResult
 from pumptrack.passive import PassiveRun
 from pumptrack.problem import OcpSettings
 from pumptrack.steady import Continuation, Outcome, describe, guess_of
-from pumptrack.trajectory import states_at
+from pumptrack.trajectory import values_at
 
 
 def summary(
@@ -29,7 +29,7 @@ def summary(
     coasting = {}
     for run in runs:
         traj = run.trajectory
-        at_T = states_at(T, traj.t, traj.x)
+        at_T = values_at(T, traj.t, traj.x)
         end = dynamics.kinematics(at_T[None, :], params, backend, track)
         coasting[run.label] = {
             "l0": run.l0,

@@ -27,13 +27,13 @@ class Trajectory:
     u: FloatArray  #: inputs l'' [m/s^2], shape (N,)
 
 
-def states_at(t: ArrayLike, times: FloatArray, x: FloatArray) -> FloatArray:
-    """States (or any columns ``x`` sampled at ``times``) at the times ``t``, linearly
-    interpolated; shape (len(t), columns), or (columns,) for a scalar t."""
-    x2 = x.reshape(len(times), -1)
+def values_at(t: ArrayLike, times: FloatArray, values: FloatArray) -> FloatArray:
+    """Values sampled at ``times`` (states, or any trailing shape) at the times ``t``, linearly
+    interpolated: shape ``t.shape + values.shape[1:]``."""
     tq = np.asarray(t, dtype=float)
-    out = np.stack([np.interp(tq, times, x2[:, i]) for i in range(x2.shape[1])], axis=-1)
-    return out
+    flat = values.reshape(len(times), -1)
+    cols = [np.interp(tq, times, flat[:, i]) for i in range(flat.shape[1])]
+    return np.stack(cols, axis=-1).reshape(tq.shape + values.shape[1:])
 
 
 def held_inputs(t: ArrayLike, times: FloatArray, u: FloatArray) -> FloatArray:
@@ -43,25 +43,31 @@ def held_inputs(t: ArrayLike, times: FloatArray, u: FloatArray) -> FloatArray:
     return u[np.clip(k, 0, u.size - 1)]
 
 
-def resample(traj: Trajectory, grid: FloatArray) -> Trajectory:
+def resample(traj: Trajectory, grid: ArrayLike) -> Trajectory:
     """The trajectory on another time grid: states interpolated, u held (each new step takes the
     input in force at its start)."""
+    grid = np.asarray(grid, dtype=np.float64)
     return Trajectory(
-        t=grid, x=states_at(grid, traj.t, traj.x), u=held_inputs(grid[:-1], traj.t, traj.u)
+        t=grid, x=values_at(grid, traj.t, traj.x), u=held_inputs(grid[:-1], traj.t, traj.u)
     )
 
 
-def time_to_reach(traj: Trajectory, target: float) -> float | None:
-    """First time s(t) >= target, linearly interpolated between steps; None if never."""
-    s = traj.x[:, 0]
-    above = np.nonzero(s >= target)[0]
+def crossing(times: FloatArray, values: FloatArray, target: float) -> float | None:
+    """First time the sampled values reach ``target`` (>=), linearly interpolated between
+    samples; None if never."""
+    above = np.nonzero(values >= target)[0]
     if above.size == 0:
         return None
     k = int(above[0])
     if k == 0:
-        return float(traj.t[0])
-    frac = (target - s[k - 1]) / (s[k] - s[k - 1])
-    return float(traj.t[k - 1] + frac * (traj.t[k] - traj.t[k - 1]))
+        return float(times[0])
+    frac = (target - values[k - 1]) / (values[k] - values[k - 1])
+    return float(times[k - 1] + frac * (times[k] - times[k - 1]))
+
+
+def time_to_reach(traj: Trajectory, target: float) -> float | None:
+    """First time s(t) >= target, linearly interpolated between steps; None if never."""
+    return crossing(traj.t, traj.x[:, 0], target)
 
 
 def lap_times(traj: Trajectory, lap: float, laps: int | None = None) -> list[float]:

@@ -90,7 +90,7 @@ def apply_cse(kernel: Kernel, count: bool = True) -> CseKernel:
 
 
 def banner(comment: str, lines: Sequence[str]) -> str:
-    """A banner in the target's comment syntax ("/*" or "#")."""
+    """A banner in the target's comment syntax (``/*`` or ``#``)."""
     if comment == "/*":
         return "/*\n" + "".join(f" * {line}\n" for line in lines) + " */\n"
     return "".join(f"{comment} {line}\n" for line in lines)

@@ -11,10 +11,9 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from pumptrack.arrays import FloatArray
 from pumptrack.tracks import Track
+from pumptrack.trajectory import values_at
 
 TRACK = "paper"
 #: Where the paper compares the speed gain [s] (Section III-C).
@@ -55,7 +54,7 @@ def speed_at(t: FloatArray, speed: FloatArray, when: float) -> float:
     """Speed at time ``when``, linearly interpolated on the grid."""
     if not t[0] <= when <= t[-1]:
         raise ValueError(f"t = {when} s lies outside the solution's [{t[0]}, {t[-1]}] s")
-    return float(np.interp(when, t, speed))
+    return float(values_at(when, t, speed))
 
 
 def summary(t: FloatArray, speed: FloatArray, one_lap: bool = False) -> dict:

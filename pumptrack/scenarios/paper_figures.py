@@ -7,23 +7,12 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from matplotlib.figure import Figure
 
 from pumptrack import experiment
 from pumptrack import figure_kit as kit
-from pumptrack.arrays import FloatArray
 from pumptrack.scenarios import paper
-
-
-def _time_at(t: FloatArray, phi: FloatArray, target: float) -> float | None:
-    """First time phi(t) reaches ``target``, linearly interpolated; None if it never does."""
-    k = int(np.argmax(phi >= target))
-    if phi[k] < target:
-        return None
-    if k == 0:
-        return float(t[0])
-    return float(np.interp(target, phi[k - 1 : k + 1], t[k - 1 : k + 1]))
+from pumptrack.trajectory import crossing
 
 
 def _validation(d: kit.FigureData) -> Figure:
@@ -31,7 +20,7 @@ def _validation(d: kit.FigureData) -> Figure:
     r = d.result
     m = experiment.load_measurement()
     phi = r.x[:, 0]
-    times = [_time_at(r.t, phi, at) for at, _ in paper.PHASES]
+    times = [crossing(r.t, phi, at) for at, _ in paper.PHASES]
     t_entry = times[0]
     shift = 0.0 if t_entry is None else t_entry
     curve = phi <= math.pi

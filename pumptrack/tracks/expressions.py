@@ -1,12 +1,12 @@
 """Safe parsing of the math expressions in track files, never executing the text.
 
 Track files are user data (possibly hostile), so the text is never given to ``eval``, ``exec``,
-``sympify``, ``parse_expr`` or ``lambdify``. It is parsed with ``ast.parse(mode="eval")`` and the
-tree is rebuilt from a whitelist: + - * / **, unary + -, int and float literals, the caller's
-names, ``pi`` and ``e`` and the smooth functions in :data:`FUNCTION_NAMES`. :func:`parse` builds
-exact SymPy (the geometry, derived from it); :func:`evaluate` computes a float from numbers
-(a lap length, a start state), with the same checks and without importing SymPy, which takes
-0.3 s: a solve on a built-in track never needs it.
+``sympify``, ``parse_expr`` or ``lambdify``. It is parsed with ``ast.parse(mode="eval")`` and
+the tree is rebuilt from a whitelist: ``+ - * / **``, unary ``+ -``, int and float literals, the
+caller's names, ``pi`` and ``e`` and the smooth functions in :data:`FUNCTION_NAMES`.
+:func:`parse` builds exact SymPy (the geometry, derived from it); :func:`evaluate` computes a
+float from numbers (a lap length, a start state), with the same checks and without importing
+SymPy, which takes 0.3 s: a solve on a built-in track never needs it.
 
 Size limits keep both the parse and SymPy's automatic evaluation cheap: the text length, the paren
 depth and tree depth, the node count, the literal magnitude, the constant exponents, the bit size

@@ -5,7 +5,7 @@ A survey gives points ``s, x, y, z`` (and optionally ``bank`` [rad] or a rider d
 least squares with ``K`` harmonics; differentiating the series term by term gives exact,
 continuous derivatives of every order, so the optimiser sees a C-infinity track. The rider vector
 is fitted on its own (a banked normal would otherwise need the fifth derivative of the fitted
-centreline) and re-normalised with the jet of v/|v| (generated ``normalise_jet``).
+centreline) and re-normalised with the jet of ``v / |v|`` (generated ``normalise_jet``).
 
 The surface normal (for the contact forces) is the banked normal of the fitted tangent and the
 ``bank`` column (0 without one), fitted the same way.

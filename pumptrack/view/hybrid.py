@@ -15,6 +15,7 @@ from pumptrack import dynamics, layout
 from pumptrack.event_rollout import GROUND, HybridRun
 from pumptrack.hybrid_model import HybridModel, ground_part
 from pumptrack.hybrid_output import RunTable
+from pumptrack.trajectory import values_at
 from pumptrack.view import heading, page
 from pumptrack.view.scene import compose
 
@@ -39,9 +40,7 @@ def write(out: Path, model: HybridModel, run: HybridRun, tab: RunTable) -> list[
     grid = np.append(grid, float(run.t[-1]))
 
     def at(values: np.ndarray) -> np.ndarray:
-        flat = values.reshape(values.shape[0], -1)
-        cols = [np.interp(grid, run.t, flat[:, i]) for i in range(flat.shape[1])]
-        return np.stack(cols, axis=-1).reshape(grid.shape + values.shape[1:])
+        return values_at(grid, run.t, values)
 
     l_col = layout.FLIGHT_STATE.index("l")
     normal = np.nan_to_num(tab.normal, nan=0.0)

@@ -16,6 +16,7 @@ import numpy as np
 from pumptrack import derived, layout
 from pumptrack.nlp import OcpResult
 from pumptrack.tracks import Track
+from pumptrack.trajectory import values_at
 
 #: Half width of the drawn track surface either side of the bike's line [m].
 RIBBON_HALF_WIDTH = 1.0
@@ -160,10 +161,5 @@ def compose(
 def at_times(sc: Scene, times: np.ndarray) -> dict[str, np.ndarray]:
     """The moving parts and readouts at arbitrary times (linear between grid points)."""
 
-    def interp(values: np.ndarray) -> np.ndarray:
-        flat = values.reshape(values.shape[0], -1)
-        cols = [np.interp(times, sc.t, flat[:, i]) for i in range(flat.shape[1])]
-        return np.stack(cols, axis=-1).reshape(times.shape + values.shape[1:])
-
     names = ("s", "l", "speed", "normal", "bike", "rider", "arrow")
-    return {"t": times, **{name: interp(getattr(sc, name)) for name in names}}
+    return {"t": times, **{name: values_at(times, sc.t, getattr(sc, name)) for name in names}}
