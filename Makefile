@@ -5,7 +5,7 @@ SOLVE = $(PYTHON) -m pumptrack.solve --out results
 .PHONY: help derive check-appendix test solve figures report docs docs-periodic api bench lint clean
 
 help:
-	@echo "make derive          derive the model, check Appendix A, regenerate generated/ and the survey track"
+	@echo "make derive          derive the model, check Appendix A, regenerate pumptrack/generated/ and the survey track"
 	@echo "make check-appendix  only the Appendix A report"
 	@echo "make test            run the test suite"
 	@echo "make solve           solve the paper's OCP into results/"

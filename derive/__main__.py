@@ -1,4 +1,4 @@
-"""``python -m derive``: check the generic mechanics against Appendix A, write generated/."""
+"""``python -m derive``: check the mechanics against Appendix A, write pumptrack/generated/."""
 
 from __future__ import annotations
 
@@ -12,10 +12,9 @@ from derive.hybrid_kernels import hybrid_kernels
 from derive.kernels import composition_kernels, mechanics_kernels
 from derive.mechanics import mechanics
 from pumptrack import tracks
+from pumptrack.sources import GENERATED
 from pumptrack.tracks import jets, symbolic
 from pumptrack.tracks.build import track_id
-
-REPO = Path(__file__).resolve().parents[1]
 
 
 def builtin_jets() -> dict:
@@ -32,7 +31,7 @@ def builtin_jets() -> dict:
 def main(argv: list[str] | None = None) -> int:
     """Check Appendix A (printing the report) and regenerate the emitted code."""
     parser = argparse.ArgumentParser(prog="python -m derive", description=__doc__)
-    parser.add_argument("--out", type=Path, default=REPO / "generated", help="output folder")
+    parser.add_argument("--out", type=Path, default=GENERATED, help="output folder")
     args = parser.parse_args(argv)
 
     start = time.perf_counter()

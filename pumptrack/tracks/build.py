@@ -1,10 +1,10 @@
 """The jet code of a user's closed-form track: generated on first use, cached by a hash.
 
-The built-in tracks' jets are committed in generated/ (``make derive``). For any other track file
-the SymPy derivation of its jet, the C and the Python text are written to
-``<cache>/tracks/<hash>/`` (the hash covers the track's data and the generator's sources) and
-published atomically, so that concurrent first uses never see half a folder; the C file then goes
-into a variant of the native library (:class:`pumptrack.native.Extra`).
+The built-in tracks' jets are committed in pumptrack/generated/ (``make derive``). For any other
+track file the SymPy derivation of its jet, the C and the Python text are written to
+``<cache>/tracks/<hash>/`` (the hash covers the track's data and the generator, :func:`code_hash`)
+and published atomically, so that concurrent first uses never see half a folder; the C file then
+goes into a variant of the native library (:class:`pumptrack.native.Extra`).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from pathlib import Path
 
 from pumptrack import native
 from pumptrack.codegen.hashing import files_hash
-from pumptrack.sources import BUILTIN_TRACKS, GENERATED, generator_sources
+from pumptrack.sources import GENERATED, generated_input_hash, packaged_generator_sources
 from pumptrack.tracks.spec import TrackSpec
 
 
@@ -46,9 +46,14 @@ def builtin_code(spec: TrackSpec) -> JetCode | None:
 
 
 def code_hash(spec: TrackSpec) -> str:
-    """Hash of what a user track's generated jet depends on."""
-    sources = [p for p in generator_sources() if p.parent != BUILTIN_TRACKS]
-    return files_hash(sources, extra=spec.digest)[:24]
+    """Hash of what a user track's generated jet depends on.
+
+    The generator's sources that ship in the package are hashed by content; derive/, which does
+    not ship, enters through the input hash ``make derive`` recorded in the generated model (the
+    test that the generated code is fresh keeps that hash true in the repository).
+    """
+    extra = f"{spec.digest}\ngenerated model {generated_input_hash()}"
+    return files_hash(packaged_generator_sources(), extra=extra)[:24]
 
 
 def _files(spec: TrackSpec) -> tuple[str, str, Path, dict[str, Path]]:
