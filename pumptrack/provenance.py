@@ -18,13 +18,14 @@ import casadi
 import numpy
 
 from pumptrack import __version__
-from pumptrack.sources import REPO
+from pumptrack.sources import REPO, in_checkout
 
 
 @cache
 def git_commit() -> str | None:
-    """The checkout's commit (with ``-dirty`` when it has changes), or None outside one."""
-    if not (REPO / ".git").exists():
+    """The checkout's commit (with ``-dirty`` when it has changes), or None outside one (an
+    installed package) or without git."""
+    if not in_checkout():
         return None
     try:
         out = subprocess.run(
