@@ -64,6 +64,12 @@ class Flight:
         return self.rider_force.dot(self.v_rider - self.v_bike)
 
     @property
+    def link_power(self) -> sp.Expr:
+        """P_link = (F_r . n) l': the rider's push along the link times its rate, as on the
+        ground (the rest of P_int turns the link)."""
+        return self.rider_force.dot(N_JET[0]) * dl
+
+    @property
     def air_power(self) -> sp.Expr:
         """P_air = -F_air . v_r >= 0, lost to the air: d(K + U)/dt = P_int - P_air in flight."""
         return -self.air_force.dot(self.v_rider)

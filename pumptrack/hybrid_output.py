@@ -35,6 +35,7 @@ class RunTable:
     normal: np.ndarray  #: N on the ground [N], NaN in flight
     power: np.ndarray  #: the rider's power on K + U [W] (u held from the row on)
     power_end: np.ndarray  #: (n - 1,) the same at the end of each step, with the step's u
+    power_link: np.ndarray  #: the link power (F_r . n) l' [W], on the ground and in flight
     loss: np.ndarray  #: the power lost to rolling resistance and the air [W]
     loss_end: np.ndarray  #: (n - 1,) the same at the end of each step, with the step's u
     kinetic: np.ndarray  #: [J]
@@ -75,6 +76,9 @@ def table(model: HybridModel, run: HybridRun) -> RunTable:
         normal[ground] = _contact(model, run.x[ground], run.u[ground]).normal
     power, loss = _powers(model, run.x, run.u, run.mode)
     power_end, loss_end = _powers(model, run.x[1:], run.u[:-1], run.mode[:-1])
+    power_link = kin["P_link"][:, 0].copy()
+    if np.any(ground):
+        power_link[ground] = _contact(model, run.x[ground], run.u[ground]).power_link
     return RunTable(
         bike=kin["bike"],
         rider=kin["rider"],
@@ -82,6 +86,7 @@ def table(model: HybridModel, run: HybridRun) -> RunTable:
         normal=normal,
         power=power,
         power_end=power_end,
+        power_link=power_link,
         loss=loss,
         loss_end=loss_end,
         kinetic=kin["kinetic"][:, 0],

@@ -15,6 +15,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 from pumptrack import hybrid_output, ocp, provenance
 from pumptrack.cli_common import InputError
 from pumptrack.event_rollout import H_DEFAULT, HybridRun, HybridSettings
@@ -112,6 +114,7 @@ def summarize(model: HybridModel, sol: JumpSolution, settings: OcpSettings,
             "solve_seconds_all": sum(x.solve_seconds for c in sol.candidates for x in c.rounds),
             "max_defect": r.max_defect,
             "min_normal_force_N": r.min_normal_force,
+            "max_path_violation": r.max_path_violation,
             "min_gap_m": None if r.min_gap == float("inf") else r.min_gap,
             "lift_off_normal_N": r.lift_off_normal,
             "intervals": list(r.plan.intervals),
@@ -119,6 +122,12 @@ def summarize(model: HybridModel, sol: JumpSolution, settings: OcpSettings,
             "start": sol.start,
             "consistent": sol.consistent,
         },  # fmt: skip
+        "limits": {
+            "min_normal_force_N": settings.min_normal_force,
+            "grip": settings.grip,
+            "max_power_W": settings.max_power,
+        },
+        "link_power_max_W": float(np.max(tab.power_link)),
         "sequences": [_candidate(c) for c in sol.candidates],
         "replay": _agreement(sol.run, sol.replay, hs.h),
         "replay_fine": _agreement(sol.run, fine, fine_h),

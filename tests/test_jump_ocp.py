@@ -4,11 +4,22 @@ through the event-driven simulator, the comparisons, and the command line's refu
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from pumptrack import jump_search, jump_starts, ocp, simulate, solve, tracks
+from pumptrack import (
+    dynamics,
+    hybrid_output,
+    jump_search,
+    jump_starts,
+    loss_presets,
+    ocp,
+    simulate,
+    solve,
+    tracks,
+)
 from pumptrack.event_rollout import FLIGHT, GROUND, LANDING
 from pumptrack.hybrid_model import HybridModel
 from pumptrack.problem import OcpSettings
@@ -153,3 +164,78 @@ def test_command_line_writes_a_replayable_optimum(tmp_path, capsys) -> None:
     assert replayed["time_to_target"] == pytest.approx(summary["T"], abs=1e-9)
     assert [e["kind"] for e in replayed["events"]] == [e["kind"] for e in summary["events"]]
     capsys.readouterr()
+
+
+#: Intervals of the limited problems below (smaller: four more jump searches).
+N_LIMITED = 150
+#: The limits and losses composed with flight, and what each one changes in the settings.
+LIMITED = {
+    "max-power": {"max_power": 1000.0},
+    "no-lift-off": {"min_normal_force": 200.0},
+    "grip": {"grip": 0.8},
+    "losses": {"params": replace(bench.PARAMS, **loss_presets.preset("asphalt"))},
+}
+
+
+@pytest.fixture(scope="module")
+def limited(settings: OcpSettings) -> dict[str, tuple[OcpSettings, jump_search.JumpSolution]]:
+    """Each of LIMITED's problems with jumps, solved."""
+    out = {}
+    for name, change in LIMITED.items():
+        s = settings.with_(intervals=N_LIMITED, **change)
+        out[name] = (s, jump_search.solve_with_jumps(s))
+    return out
+
+
+def _ground_nodes(sol: jump_search.JumpSolution) -> tuple[np.ndarray, np.ndarray]:
+    """States (s, s', l, l') and inputs at the nodes of the ground phases (u held from each)."""
+    xs, us = [], []
+    for ph in sol.result.phases:
+        if ph.mode == GROUND:
+            xs.append(ph.x[:-1])
+            us.append(ph.u)
+    return np.concatenate(xs), np.concatenate(us)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(LIMITED))
+def test_limits_and_losses_compose_with_flight(limited, solution, name: str) -> None:
+    """Every limit and the losses apply with flight: the optimum is consistent, no faster than
+    without the limit, and the limit holds at the nodes by the native kernels (code apart from
+    the NLP's CasADi functions), where it binds to 1e-6 (max-power, no-lift-off)."""
+    s, sol = limited[name]
+    r = sol.result
+    assert r.success and sol.consistent
+    assert r.max_defect <= 1e-8 and r.max_path_violation <= 1e-6
+    assert r.T >= solution.result.T - 1e-9
+    x, u = _ground_nodes(sol)
+    contact = dynamics.contact(x, u, s.params, "native", s.track)
+    if name == "max-power":
+        model = HybridModel(s.track, s.params)
+        power = hybrid_output.table(model, sol.run).power_link  # ground and flight nodes
+        assert power.max() <= 1000.0 * (1 + 1e-6)
+        assert power.max() >= 1000.0 * (1 - 1e-6)  # the limit binds
+        assert np.max(contact.power_link) <= 1000.0 * (1 + 1e-6)
+    elif name == "no-lift-off":
+        assert contact.normal.min() >= 200.0 - 1e-6
+        assert r.min_normal_force == pytest.approx(200.0, abs=1e-6)  # binds at a stage
+    elif name == "grip":
+        assert np.max(contact.grip) <= 0.8 * (1 + 1e-6)
+    else:  # losses: rolling and air take energy, the energy account closes
+        assert s.params.has_losses
+        model = HybridModel(s.track, s.params)
+        tab = hybrid_output.table(model, sol.run)
+        assert np.max(tab.loss) > 0.0
+
+
+@pytest.mark.slow
+def test_the_command_takes_the_limits_with_jumps(tmp_path, capsys) -> None:
+    """solve --jumps --max-power: no longer refused; summary.json says the limit and the peak."""
+    out = tmp_path / "limited"
+    argv = ["--scenario", "roller-benchmark", "--jumps", "--max-power", "1000", "--N",
+            str(N_LIMITED), "--quiet", "--no-figures", "--out", str(out)]  # fmt: skip
+    assert solve.main(argv) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["limits"]["max_power_W"] == 1000.0
+    assert summary["link_power_max_W"] <= 1000.0 * (1 + 1e-6)
+    assert summary["ocp"]["max_path_violation"] <= 1e-6
