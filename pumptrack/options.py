@@ -1,0 +1,519 @@
+"""The one home of every option of ``python -m pumptrack.solve``, ``python -m pumptrack.simulate``
+and of a ``--config`` file (and a sweep file's ``[base]``): its name, type, unit, help, default,
+the commands that take it and the range outside which a value is almost surely a unit slip.
+
+Everything else is built from :data:`ALL`: solve's and simulate's argparse parsers and the
+config schema with its checks and plausibility warnings (:mod:`pumptrack.cli_common`,
+:mod:`pumptrack.config`), and the OcpSettings fields the options set (:data:`SETTINGS`).
+
+- ``name``: the long option (``--l-bounds``); ``key``: where its value goes in the merged options
+  and its key in a config file, the name with underscores unless stated (``--cda``: ``CdA``, the
+  model's own name; ``--no-figures``: ``figures``, a config file taking ``no_figures`` too).
+- ``kind``: :data:`NUMBER`, :data:`WHOLE`, :data:`NUMBERS` (``count`` of them; None: one or
+  more), :data:`TEXT`, :data:`PATH` (text naming a file or folder), :data:`CHOICE` (one of
+  ``choices``), :data:`FLAG` (given or not: the key becomes ``not default``; a config's
+  true or false), :data:`TABLE` (``NAME=VALUE``, repeatable; a config's table of numbers).
+- ``choices``: empty for a CHOICE whose choices are defined above this layer (the objectives,
+  solvers and Hessian modes of :mod:`pumptrack.problem`, the animation formats of
+  :mod:`pumptrack.view.animation`, the scenarios' registry); the application layer binds them
+  with :func:`bind`.
+- ``default``: the value when neither the command line, a config file nor a scenario gives one;
+  None: resolved by the run (the track's [defaults], the problem, the model's Table I and the
+  ``--losses`` preset, the default track).
+- ``help``: the ``--help`` text with the unit in brackets; ``{name}`` fields are filled by the
+  command from its own facts (the built-in tracks, the simulator's step).
+- ``per_command``: what differs for a command (simulate's help, arity, group, required).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from pumptrack.layout import PARAM_NAMES
+from pumptrack.loss_presets import PRESETS
+
+#: The commands (and files) that take options.
+SOLVE, SIMULATE, CONFIG, SWEEP = "solve", "simulate", "config", "sweep"
+#: The kinds of value.
+NUMBER, WHOLE, NUMBERS, TEXT, PATH = "number", "whole number", "numbers", "text", "path"
+CHOICE, FLAG, TABLE = "choice", "flag", "table"
+KINDS = (NUMBER, WHOLE, NUMBERS, TEXT, PATH, CHOICE, FLAG, TABLE)
+
+#: A setting of the problem: solve, its config file and a sweep's [base] and axes.
+PROBLEM = (SOLVE, CONFIG, SWEEP)
+#: Solve's and simulate's both.
+EVERYWHERE = (SOLVE, SIMULATE, CONFIG, SWEEP)
+#: About one run's output: not in a sweep.
+RUN = (SOLVE, SIMULATE, CONFIG)
+
+
+@dataclass(frozen=True)
+class Range:
+    """Values outside ``low..high`` are almost surely a unit slip (centimetres for metres, grams
+    for kilograms): a run still goes ahead, with a warning saying ``why``."""
+
+    low: float
+    high: float
+    why: str
+
+
+@dataclass(frozen=True)
+class Group:
+    """An argument group of a command's parser: a titled section of --help, or (``exclusive``)
+    options of which at most one may be given."""
+
+    title: str | None
+    exclusive: bool = False
+
+
+#: Each command's argument groups, in --help's order; an option whose ``group`` its command does
+#: not have is among the parser's own options.
+GROUPS: dict[str, dict[str, Group]] = {
+    SOLVE: {
+        "track": Group("track"),
+        "problem": Group("optimal control problem (default: the track's [defaults])"),
+        "model": Group("model parameters (paper's Table I by default)"),
+        "run": Group("running and output"),
+    },
+    SIMULATE: {"stop": Group(None, exclusive=True)},
+}
+
+
+@dataclass(frozen=True)
+class Option:
+    """One option (see the module's docstring for the fields)."""
+
+    name: str
+    kind: str
+    help: str
+    commands: tuple[str, ...] = PROBLEM
+    unit: str | None = None
+    count: int | None = None
+    choices: tuple[str, ...] = ()
+    default: Any = None
+    #: the value of the option given without one (--no-lift-off: 0); None: a value is needed
+    bare: Any = None
+    metavar: str | tuple[str, ...] | None = None
+    group: str | None = None
+    required: bool = False
+    key: str = ""
+    #: the OcpSettings field it sets (None: not a setting of the problem)
+    setting: str | None = None
+    plausible: Range | None = None
+    per_command: Mapping[str, Mapping[str, Any]] = field(default_factory=dict, hash=False)
+
+    def __post_init__(self) -> None:
+        if not self.key:
+            object.__setattr__(self, "key", self.name.replace("-", "_"))
+        if self.kind not in KINDS:
+            raise ValueError(f"option {self.name}: unknown kind {self.kind!r}")
+
+    @property
+    def config_keys(self) -> tuple[str, ...]:
+        """Its keys in a config file: the key, and a flag's own name where that differs
+        (``no_figures = true`` is ``figures = false``)."""
+        own = self.name.replace("-", "_")
+        return (self.key, own) if self.kind == FLAG and own != self.key else (self.key,)
+
+    def of(self, command: str) -> Option:
+        """The option as ``command`` takes it (its ``per_command`` differences applied)."""
+        return replace(self, **self.per_command.get(command, {}))
+
+
+def _model(name: str, help: str, unit: str, plausible: Range, **more: Any) -> Option:
+    return Option(name, NUMBER, help, EVERYWHERE, unit, group="model", plausible=plausible, **more)
+
+
+#: Every option, in solve's --help order (its groups: :data:`GROUPS`).
+#:
+#: :meta hide-value:
+ALL: tuple[Option, ...] = (
+    Option(
+        "config",
+        PATH,
+        "TOML file with any of the options below "
+        "(keys as the long options with underscores); the command line wins",
+        (SOLVE,),
+    ),
+    # track
+    Option(
+        "scenario",
+        CHOICE,
+        "a published problem's settings (track, masses, g, x0, bounds, target, min-time); "
+        "the command line wins",
+        EVERYWHERE,
+        group="track",
+        per_command={SIMULATE: {"help": "a published problem's settings"}},
+    ),
+    Option(
+        "track",
+        TEXT,
+        "a built-in track ({tracks}) or a track file (.toml); default: paper "
+        "(python -m pumptrack.tracks list)",
+        EVERYWHERE,
+        metavar="NAME|FILE",
+        group="track",
+        per_command={SIMULATE: {"help": "built-in track or .toml (default: paper)"}},
+    ),
+    Option(
+        "param",
+        TABLE,
+        "override a track parameter, in the track's units (repeatable), e.g. R=4",
+        EVERYWHERE,
+        metavar="NAME=VALUE",
+        group="track",
+        per_command={
+            SIMULATE: {"help": "override a track parameter in the track's units (repeatable)"}
+        },
+    ),
+    Option(
+        "params",
+        TABLE,
+        f"the model parameters ({', '.join(PARAM_NAMES)}) as one table, as summary.json nests them",
+        (CONFIG, SWEEP),
+    ),
+    # the optimal control problem
+    Option(
+        "objective",
+        CHOICE,
+        "distance: the paper's (furthest and fastest in T); min-time: the least T to "
+        "--target; laps: the least T for --laps K laps (with the lap times); periodic: a steady "
+        "lap (--power or --lap-time; needs losses and a closed track)",
+        group="problem",
+        setting="objective",
+    ),
+    Option(
+        "power",
+        NUMBER,
+        "periodic: the fastest steady lap with mean positive link power <= P [W] "
+        "(implies --objective periodic)",
+        unit="W",
+        metavar="P",
+        group="problem",
+        setting="power",
+    ),
+    Option(
+        "lap-time",
+        NUMBER,
+        "periodic: the least rider work (mean positive link power) that holds a steady "
+        "lap of T [s] (implies --objective periodic)",
+        unit="s",
+        metavar="T",
+        group="problem",
+        setting="lap_time",
+    ),
+    Option(
+        "t-end",
+        NUMBER,
+        "stop at T [s] (default: the track's horizon T)",
+        (SIMULATE,),
+        unit="s",
+        metavar="T",
+        group="stop",
+    ),
+    Option(
+        "target",
+        NUMBER,
+        "min-time: the s(T) to reach, in the track's coordinate (default: one lap from the "
+        "start on a closed track, the end of an open one)",
+        EVERYWHERE,
+        group="problem",
+        setting="target",
+        per_command={
+            SIMULATE: {
+                "help": "stop when s reaches S (track coordinate); at most {t_max:g} s",
+                "metavar": "S",
+                "group": "stop",
+            }
+        },
+    ),
+    Option(
+        "laps",
+        WHOLE,
+        "laps: the number of laps K (implies --objective laps)",
+        metavar="K",
+        group="problem",
+        setting="laps",
+    ),
+    Option(
+        "u-weight",
+        NUMBER,
+        "min-time, laps: w_u of the cost T + w_u int u^2 dt [s^4/m^2] (default: 0)",
+        unit="s^4/m^2",
+        group="problem",
+        setting="u_weight",
+    ),
+    Option(
+        "N",
+        WHOLE,
+        "min-time, laps: shooting intervals, h = T / N (default: 500; laps: 500 per lap)",
+        group="problem",
+        setting="intervals",
+    ),
+    Option(
+        "T",
+        NUMBER,
+        "distance: horizon T [s] (paper: 5)",
+        unit="s",
+        group="problem",
+        setting="T",
+        plausible=Range(0.0, 600.0, "a pump-track run lasts seconds to minutes"),
+    ),
+    Option(
+        "h",
+        NUMBER,
+        "distance: RK4 step and shooting interval h [s] (paper: 0.01)",
+        EVERYWHERE,
+        unit="s",
+        group="problem",
+        setting="h",
+        per_command={SIMULATE: {"help": "RK4 step [s] (default {h_default:g})"}},
+    ),
+    Option(
+        "l-bounds",
+        NUMBERS,
+        "bounds on the link length l [m] (paper: 0.27803 0.59559, from the measured data)",
+        unit="m",
+        count=2,
+        metavar=("LO", "HI"),
+        group="problem",
+        setting="l_bounds",
+        plausible=Range(0.05, 1.5, "a rider's centre of mass is 0.05-1.5 m from the bike"),
+    ),
+    Option(
+        "u-bounds",
+        NUMBERS,
+        "bounds on the input u = l'' [m/s^2] (paper: -8.6648 30.1478)",
+        unit="m/s^2",
+        count=2,
+        metavar=("LO", "HI"),
+        group="problem",
+        setting="u_bounds",
+        plausible=Range(-200.0, 200.0, "a rider moves the body at most ~20 g"),
+    ),
+    Option(
+        "q",
+        NUMBERS,
+        "linear state weights of the cost int q^T x + u^2 dt, x = (s, s', l, l') "
+        "(paper: -65 -65 0 0)",
+        count=4,
+        metavar=("QS", "QDS", "QL", "QDL"),
+        group="problem",
+        setting="q",
+    ),
+    Option(
+        "x0",
+        NUMBERS,
+        "initial state: s, s' [1/s] in the track's coordinate (paper: phi [rad]), "
+        "l [m], l' [m/s] (paper: 0, pi/3, (l_min + l_max)/2, 0)",
+        EVERYWHERE,
+        count=4,
+        metavar=("S", "DS", "L", "DL"),
+        group="problem",
+        setting="x0",
+        per_command={
+            SIMULATE: {
+                "help": "start: s, s', l [m], l' [m/s] on the ground, or s, s', gap [m], "
+                "gap' [m/s], l, l' in the air (default: the track's)",
+                "count": None,
+                "metavar": "X",
+            }
+        },
+    ),
+    Option(
+        "u",
+        PATH,
+        "input u = l'' [m/s^2] from a CSV with columns t [s], u (held from each row on); "
+        "default u = 0",
+        (SIMULATE,),
+        metavar="FILE.csv",
+    ),
+    Option(
+        "jumps",
+        FLAG,
+        "min-time: let the bike fly where the ground would have to pull and land with a "
+        "plastic impact (a multi-phase OCP; planar tracks; README, Jumps)",
+        EVERYWHERE,
+        default=False,
+        group="problem",
+        per_command={
+            SIMULATE: {
+                "help": "let the bike fly where the ground would have to pull (N < 0) and land "
+                "with an impact; without it the bike is held on the line"
+            }
+        },
+    ),
+    Option(
+        "e",
+        NUMBER,
+        "coefficient of restitution at landing, 0..1 (0)",
+        (SIMULATE,),
+    ),
+    Option(
+        "no-lift-off",
+        NUMBER,
+        "keep the normal force N >= N_MIN [N] at every RK4 stage (N_MIN default 0)",
+        unit="N",
+        bare=0.0,
+        metavar="N_MIN",
+        group="problem",
+        setting="min_normal_force",
+    ),
+    Option(
+        "grip",
+        NUMBER,
+        "limit the friction the line needs, sqrt(S^2 + T^2) <= MU N, at every RK4 stage",
+        metavar="MU",
+        group="problem",
+        setting="grip",
+    ),
+    Option(
+        "max-power",
+        NUMBER,
+        "limit the rider's link power P_link <= P [W] at every RK4 stage (elite BMX "
+        "riders peak at about 1500 W)",
+        unit="W",
+        metavar="P",
+        group="problem",
+        setting="max_power",
+    ),
+    Option(
+        "solver",
+        CHOICE,
+        "ipopt (MUMPS) or fatrop (Riccati recursion over the stages); default: the "
+        "faster for the objective (README, Solvers)",
+        group="problem",
+        setting="solver",
+    ),
+    Option(
+        "hessian",
+        CHOICE,
+        "IPOPT Hessian (default: exact)",
+        group="problem",
+        setting="hessian",
+    ),
+    Option(
+        "max-iter",
+        WHOLE,
+        "solver iteration limit (default: 3000)",
+        group="problem",
+        setting="max_iter",
+    ),
+    # the model's parameters
+    _model("m-b", "bike mass [kg] (15)", "kg", Range(3.0, 60.0, "bikes weigh 3-60 kg")),
+    _model(
+        "m-r",
+        "rider mass [kg] (80)",
+        "kg",
+        Range(10.0, 200.0, "riders weigh 10-200 kg"),
+        per_command={SIMULATE: {"help": "rider mass [kg] (80; the scenario's 75)"}},
+    ),
+    _model(
+        "g-grav",
+        "gravitational acceleration [m/s^2] (9.8067)",
+        "m/s^2",
+        Range(1.0, 30.0, "g is 9.81 m/s^2 on Earth"),
+    ),
+    Option(
+        "losses",
+        CHOICE,
+        "rolling and air losses from a documented preset (default: none, the paper's); "
+        "--c-rr, --cda and --rho override its values",
+        EVERYWHERE,
+        choices=tuple(PRESETS),
+        group="model",
+    ),
+    _model(
+        "c-rr",
+        "rolling-resistance coefficient [-] (0)",
+        "-",
+        Range(0.0, 0.1, "bicycle tyres roll at c_rr 0.002-0.05"),
+    ),
+    _model(
+        "cda",
+        "drag area of rider and bike [m^2] (0)",
+        "m^2",
+        Range(0.0, 1.5, "a rider's drag area is 0.2-0.7 m^2"),
+        key="CdA",
+    ),
+    _model(
+        "rho",
+        "air density [kg/m^3] (1.2)",
+        "kg/m^3",
+        Range(0.5, 1.5, "air is 0.7-1.3 kg/m^3 from 4000 m to sea level"),
+    ),
+    # running and output
+    Option(
+        "backend",
+        CHOICE,
+        "native C through CasADi externals, or CasADi SX of the generated "
+        "Python (default: native; falls back to python without a C compiler)",
+        EVERYWHERE,
+        choices=("native", "python"),
+        default="native",
+        group="run",
+        per_command={
+            SIMULATE: {"help": "native C kernels or the generated Python (default: native)"}
+        },
+    ),
+    Option(
+        "out",
+        PATH,
+        "output folder (default: results)",
+        RUN,
+        default="results",
+        group="run",
+        per_command={SIMULATE: {"help": "output folder", "required": True}},
+    ),
+    Option(
+        "warm-start",
+        PATH,
+        "initial guess from a previous trajectory.csv or results folder; with its "
+        "warm_start.json of the same problem, IPOPT restarts from its point and multipliers "
+        "(default: the passive roll-out)",
+        metavar="FILE",
+        group="run",
+    ),
+    Option(
+        "quiet",
+        FLAG,
+        "no per-iteration progress",
+        RUN,
+        default=False,
+        group="run",
+        per_command={SIMULATE: {"help": "no event lines while running"}},
+    ),
+    Option(
+        "no-figures",
+        FLAG,
+        "skip the figures and the report (ride.html is still written)",
+        RUN,
+        default=True,
+        key="figures",
+        group="run",
+        per_command={SIMULATE: {"help": "skip the figure"}},
+    ),
+    Option("svg", FLAG, "also write every figure as SVG", default=False, group="run"),
+    Option(
+        "animate",
+        CHOICE,
+        "also write the run in real time as ride.mp4 (default) or ride.gif",
+        bare="mp4",
+        group="run",
+    ),
+)
+
+#: The options that set an OcpSettings field: key -> the field (--N: ``intervals``,
+#: --no-lift-off: ``min_normal_force``).
+SETTINGS: dict[str, str] = {o.key: o.setting for o in ALL if o.setting is not None}
+
+
+def bind(**choices: Sequence[str]) -> tuple[Option, ...]:
+    """:data:`ALL` with the choices defined above this layer filled in (key = choices); a
+    ValueError if a choice is left without choices or ``choices`` names another option."""
+    empty = {o.key for o in ALL if o.kind == CHOICE and not o.choices}
+    if set(choices) != empty:
+        raise ValueError(f"bind the choices of exactly {sorted(empty)}, not {sorted(choices)}")
+    return tuple(replace(o, choices=tuple(choices[o.key])) if o.key in empty else o for o in ALL)
