@@ -1,14 +1,30 @@
-"""What the command lines of ``solve`` and ``simulate`` share: one-line input errors, track
-parameter overrides, and the model's parameters with the losses preset."""
+"""What the command lines of ``solve`` and ``simulate`` share: their options, built from the
+one table of them (:mod:`pumptrack.options`), one-line input errors, track parameter overrides,
+and the model's parameters with the losses preset."""
 
 from __future__ import annotations
 
 import argparse
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any, NoReturn
 
-from pumptrack import loss_presets
+from pumptrack import loss_presets, options
 from pumptrack.params import PARAM_NAMES, Params
+from pumptrack.problem import HESSIAN_MODES, OBJECTIVES, SOLVERS
+from pumptrack.scenarios.registry import SCENARIOS
+from pumptrack.view.animation import FORMATS as ANIMATION_FORMATS
+
+#: The table of options with the choices defined above the facts layer bound: where each
+#: option's choices live (the problem's objectives, solvers and Hessian modes, the viewer's
+#: formats, the scenarios a run can name).
+OPTIONS: tuple[options.Option, ...] = options.bind(
+    scenario=tuple(sorted(SCENARIOS)),
+    objective=OBJECTIVES,
+    solver=SOLVERS,
+    hessian=HESSIAN_MODES,
+    animate=ANIMATION_FORMATS,
+)
 
 
 class InputError(ValueError):
@@ -41,24 +57,50 @@ def param_overrides(values: list[str] | dict | None) -> dict[str, float]:
     return dict(items)
 
 
-def add_model_arguments(group: Any, rider_mass_help: str = "rider mass [kg] (80)") -> None:
-    """--m-b, --m-r, --g-grav, --losses PRESET, --c-rr, --cda, --rho on a parser or group."""
-    group.add_argument("--m-b", type=float, help="bike mass [kg] (15)")
-    group.add_argument("--m-r", type=float, help=rider_mass_help)
-    group.add_argument("--g-grav", type=float, help="gravitational acceleration [m/s^2] (9.8067)")
-    group.add_argument(
-        "--losses",
-        choices=tuple(loss_presets.PRESETS),
-        help="rolling and air losses from a documented preset (default: none, the paper's); "
-        "--c-rr, --cda and --rho override its values",
-    )
-    group.add_argument(
-        "--c-rr", dest="c_rr", type=float, help="rolling-resistance coefficient [-] (0)"
-    )
-    group.add_argument(
-        "--cda", dest="CdA", type=float, help="drag area of rider and bike [m^2] (0)"
-    )
-    group.add_argument("--rho", type=float, help="air density [kg/m^3] (1.2)")
+def add_options(
+    parser: argparse.ArgumentParser,
+    command: str,
+    facts: Mapping[str, Any] | None = None,
+    defaults: bool = True,
+) -> None:
+    """Every option of the table (:data:`OPTIONS`) that ``command`` takes, on ``parser``, in the
+    table's order and in the command's groups (:data:`pumptrack.options.GROUPS`). ``facts``
+    fill the ``{name}`` fields of the help texts; ``defaults``: the table's defaults as the
+    parser's (False: every default None, for a command that merges a config file after)."""
+    holders: dict[str, Any] = {}
+    for key, group in options.GROUPS.get(command, {}).items():
+        holder: Any = parser.add_argument_group(group.title) if group.title else parser
+        holders[key] = holder.add_mutually_exclusive_group() if group.exclusive else holder
+    for option in OPTIONS:
+        if command in option.commands:
+            opt = option.of(command)
+            holder = holders.get(opt.group or "", parser)
+            holder.add_argument(f"--{opt.name}", **_argument(opt, facts or {}, defaults))
+
+
+def _argument(opt: options.Option, facts: Mapping[str, Any], defaults: bool) -> dict[str, Any]:
+    """argparse's keywords for one option."""
+    kw: dict[str, Any] = {"dest": opt.key, "help": opt.help.format_map(facts)}
+    if opt.kind == options.FLAG:
+        kw["action"] = "store_false" if opt.default else "store_true"
+    elif opt.kind == options.TABLE:
+        kw["action"] = "append"
+    else:
+        kw["type"] = {options.NUMBER: float, options.NUMBERS: float, options.WHOLE: int,
+                      options.PATH: Path}.get(opt.kind)  # fmt: skip
+    if opt.kind == options.NUMBERS:
+        kw["nargs"] = opt.count or "+"
+    if opt.kind == options.CHOICE:
+        kw["choices"] = opt.choices
+    if opt.bare is not None:
+        kw |= {"nargs": "?", "const": opt.bare}
+    if opt.metavar is not None:
+        kw["metavar"] = opt.metavar
+    if opt.required:
+        kw["required"] = True
+    else:
+        kw["default"] = opt.default if defaults else None
+    return {k: v for k, v in kw.items() if v is not None or k == "default"}
 
 
 def model_params(opts: Mapping[str, Any], base: Params | None = None) -> Params:

@@ -28,9 +28,10 @@ from pumptrack import (
     tracks,
 )
 from pumptrack.cli_common import (
+    OPTIONS,
     InputError,
     OneLineParser,
-    add_model_arguments,
+    add_options,
     model_params,
     param_overrides,
 )
@@ -41,191 +42,23 @@ from pumptrack.guess import Guess, NoGuessError
 from pumptrack.initial_guesses import initial_guess
 from pumptrack.nlp import OcpResult, build_nlp
 from pumptrack.ocp import solve
-from pumptrack.problem import HESSIAN_MODES, OBJECTIVES, SOLVERS, OcpSettings
+from pumptrack.options import SETTINGS, SOLVE
+from pumptrack.problem import OcpSettings
 from pumptrack.scenario import Scenario
 from pumptrack.scenarios.registry import SCENARIOS, for_track
-from pumptrack.view.animation import FORMATS as ANIMATION_FORMATS
 
 
 def parser() -> argparse.ArgumentParser:
-    """The command line; every option's help states its unit."""
+    """The command line, built from the table of options (:mod:`pumptrack.options`); every
+    option's help states its unit."""
     p = OneLineParser(
         prog="python -m pumptrack.solve",
         description="Optimal pumping on a pump track (Golembiewski et al., Section III). "
         "Defaults reproduce the paper's problem; other tracks bring their own defaults.",
     )
     p.add_argument("--version", action="version", version=f"pumptrack {__version__}")
-    p.add_argument(
-        "--config",
-        type=Path,
-        help="TOML file with any of the options below "
-        "(keys as the long options with underscores); the command line wins",
-    )
-    k = p.add_argument_group("track")
-    k.add_argument(
-        "--scenario",
-        choices=sorted(SCENARIOS),
-        help="a published problem's settings (track, masses, g, x0, bounds, target, min-time); "
-        "the command line wins",
-    )
-    k.add_argument(
-        "--track",
-        metavar="NAME|FILE",
-        help=f"a built-in track ({', '.join(tracks.builtin_names())}) or a track file "
-        "(.toml); default: paper (python -m pumptrack.tracks list)",
-    )
-    k.add_argument(
-        "--param",
-        action="append",
-        metavar="NAME=VALUE",
-        help="override a track parameter, in the track's units (repeatable), e.g. R=4",
-    )
-    g = p.add_argument_group("optimal control problem (default: the track's [defaults])")
-    g.add_argument(
-        "--objective",
-        choices=OBJECTIVES,
-        help="distance: the paper's (furthest and fastest in T); min-time: the least T to "
-        "--target; laps: the least T for --laps K laps (with the lap times); periodic: a steady "
-        "lap (--power or --lap-time; needs losses and a closed track)",
-    )
-    g.add_argument(
-        "--power",
-        type=float,
-        metavar="P",
-        help="periodic: the fastest steady lap with mean positive link power <= P [W] "
-        "(implies --objective periodic)",
-    )
-    g.add_argument(
-        "--lap-time",
-        type=float,
-        metavar="T",
-        help="periodic: the least rider work (mean positive link power) that holds a steady "
-        "lap of T [s] (implies --objective periodic)",
-    )
-    g.add_argument(
-        "--target",
-        type=float,
-        help="min-time: the s(T) to reach, in the track's coordinate (default: one lap from the "
-        "start on a closed track, the end of an open one)",
-    )
-    g.add_argument("--laps", type=int, metavar="K", help="laps: the number of laps K (implies "
-                   "--objective laps)")  # fmt: skip
-    g.add_argument(
-        "--u-weight",
-        type=float,
-        help="min-time, laps: w_u of the cost T + w_u int u^2 dt [s^4/m^2] (default: 0)",
-    )
-    g.add_argument(
-        "--N",
-        type=int,
-        help="min-time, laps: shooting intervals, h = T / N (default: 500; laps: 500 per lap)",
-    )
-    g.add_argument("--T", type=float, help="distance: horizon T [s] (paper: 5)")
-    g.add_argument(
-        "--h", type=float, help="distance: RK4 step and shooting interval h [s] (paper: 0.01)"
-    )
-    g.add_argument(
-        "--l-bounds",
-        type=float,
-        nargs=2,
-        metavar=("LO", "HI"),
-        help="bounds on the link length l [m] (paper: 0.27803 0.59559, from the measured data)",
-    )
-    g.add_argument(
-        "--u-bounds",
-        type=float,
-        nargs=2,
-        metavar=("LO", "HI"),
-        help="bounds on the input u = l'' [m/s^2] (paper: -8.6648 30.1478)",
-    )
-    g.add_argument(
-        "--q",
-        type=float,
-        nargs=4,
-        metavar=("QS", "QDS", "QL", "QDL"),
-        help="linear state weights of the cost int q^T x + u^2 dt, x = (s, s', l, l') "
-        "(paper: -65 -65 0 0)",
-    )
-    g.add_argument(
-        "--x0",
-        type=float,
-        nargs=4,
-        metavar=("S", "DS", "L", "DL"),
-        help="initial state: s, s' [1/s] in the track's coordinate (paper: phi [rad]), "
-        "l [m], l' [m/s] (paper: 0, pi/3, (l_min + l_max)/2, 0)",
-    )
-    g.add_argument(
-        "--jumps",
-        action="store_true",
-        default=None,
-        help="min-time: let the bike fly where the ground would have to pull and land with a "
-        "plastic impact (a multi-phase OCP; planar tracks; README, Jumps)",
-    )
-    g.add_argument(
-        "--no-lift-off",
-        type=float,
-        nargs="?",
-        const=0.0,
-        metavar="N_MIN",
-        help="keep the normal force N >= N_MIN [N] at every RK4 stage (N_MIN default 0)",
-    )
-    g.add_argument(
-        "--grip",
-        type=float,
-        metavar="MU",
-        help="limit the friction the line needs, sqrt(S^2 + T^2) <= MU N, at every RK4 stage",
-    )
-    g.add_argument(
-        "--max-power",
-        type=float,
-        metavar="P",
-        help="limit the rider's link power P_link <= P [W] at every RK4 stage (elite BMX "
-        "riders peak at about 1500 W)",
-    )
-    g.add_argument(
-        "--solver",
-        choices=SOLVERS,
-        help="ipopt (MUMPS) or fatrop (Riccati recursion over the stages); default: the "
-        "faster for the objective (README, Solvers)",
-    )
-    g.add_argument("--hessian", choices=HESSIAN_MODES, help="IPOPT Hessian (default: exact)")
-    g.add_argument("--max-iter", type=int, help="solver iteration limit (default: 3000)")
-    m = p.add_argument_group("model parameters (paper's Table I by default)")
-    add_model_arguments(m)
-    o = p.add_argument_group("running and output")
-    o.add_argument(
-        "--backend",
-        choices=("native", "python"),
-        help="native C through CasADi externals, or CasADi SX of the generated "
-        "Python (default: native; falls back to python without a C compiler)",
-    )
-    o.add_argument("--out", type=Path, help="output folder (default: results)")
-    o.add_argument(
-        "--warm-start",
-        type=Path,
-        metavar="FILE",
-        help="initial guess from a previous trajectory.csv or results folder; with its "
-        "warm_start.json of the same problem, IPOPT restarts from its point and multipliers "
-        "(default: the passive roll-out)",
-    )
-    o.add_argument("--quiet", action="store_true", default=None, help="no per-iteration progress")
-    o.add_argument(
-        "--no-figures",
-        dest="figures",
-        action="store_false",
-        default=None,
-        help="skip the figures and the report (ride.html is still written)",
-    )
-    o.add_argument(
-        "--svg", action="store_true", default=None, help="also write every figure as SVG"
-    )
-    o.add_argument(
-        "--animate",
-        nargs="?",
-        const="mp4",
-        choices=ANIMATION_FORMATS,
-        help="also write the run in real time as ride.mp4 (default) or ride.gif",
-    )
+    # defaults None: a --config file and a scenario merge under the command line (options())
+    add_options(p, SOLVE, {"tracks": ", ".join(tracks.builtin_names())}, defaults=False)
     return p
 
 
@@ -237,8 +70,7 @@ def options(argv: list[str] | None) -> dict:
     except ConfigError as exc:
         raise InputError(str(exc)) from exc
     args.pop("config", None)
-    merged = {"backend": "native", "out": "results", "quiet": False, "figures": True,
-              "svg": False, "animate": None}  # fmt: skip
+    merged = {o.key: o.default for o in OPTIONS if SOLVE in o.commands and o.default is not None}
     merged.update(config)
     scenario = args.get("scenario") or config.get("scenario")
     if scenario:
@@ -252,10 +84,8 @@ def options(argv: list[str] | None) -> dict:
 EXIT_NO_STEADY_LAP = 3
 #: How the solvers are named in messages.
 SOLVER_NAMES = {"ipopt": "IPOPT", "fatrop": "fatrop"}
-#: The options that are OcpSettings fields of the same name (and --N: ``intervals``).
-SETTING_KEYS = ("T", "h", "l_bounds", "u_bounds", "q", "x0", "hessian", "max_iter", "grip",
-                "max_power", "objective", "target", "laps", "u_weight", "solver", "power",
-                "lap_time")  # fmt: skip
+#: The options that set OcpSettings fields (the table's: key -> field, e.g. N -> intervals).
+SETTING_KEYS = tuple(SETTINGS)
 
 
 def settings_from(
@@ -267,11 +97,7 @@ def settings_from(
         track = track or tracks.load(opts.get("track") or tracks.DEFAULT_TRACK,
                                      param_overrides(opts.get("param")), say)  # fmt: skip
         params = model_params(opts)
-        kwargs = {k: opts[k] for k in SETTING_KEYS if k in opts}
-        if "no_lift_off" in opts:
-            kwargs["min_normal_force"] = opts["no_lift_off"]
-        if "N" in opts:
-            kwargs["intervals"] = opts["N"]
+        kwargs = {SETTINGS[k]: opts[k] for k in SETTING_KEYS if k in opts}
         if "laps" in kwargs and "objective" not in kwargs:
             kwargs["objective"] = "laps"
         if ("power" in kwargs or "lap_time" in kwargs) and "objective" not in kwargs:

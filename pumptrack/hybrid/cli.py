@@ -14,7 +14,6 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
@@ -22,7 +21,7 @@ from pumptrack import __version__, provenance, tracks
 from pumptrack.cli_common import (
     InputError,
     OneLineParser,
-    add_model_arguments,
+    add_options,
     model_params,
     param_overrides,
 )
@@ -37,47 +36,16 @@ from pumptrack.hybrid.simulator import (
     simulate,
     start_state,
 )
+from pumptrack.options import SIMULATE
 from pumptrack.scenarios.registry import SCENARIOS
 
 
 def parser() -> argparse.ArgumentParser:
-    """The command line; every option's help states its unit."""
+    """The command line, built from the table of options (:mod:`pumptrack.options`); every
+    option's help states its unit."""
     p = OneLineParser(prog="python -m pumptrack.simulate", description=__doc__.split("\n\n")[0])
     p.add_argument("--version", action="version", version=f"pumptrack {__version__}")
-    p.add_argument("--scenario", choices=sorted(SCENARIOS), help="a published problem's settings")
-    p.add_argument("--track", metavar="NAME|FILE", help="built-in track or .toml (default: paper)")
-    p.add_argument(
-        "--param",
-        action="append",
-        metavar="NAME=VALUE",
-        help="override a track parameter in the track's units (repeatable)",
-    )
-    p.add_argument("--jumps", action="store_true",
-                   help="let the bike fly where the ground would have to pull (N < 0) and land "
-                        "with an impact; without it the bike is held on the line")  # fmt: skip
-    p.add_argument("--x0", type=float, nargs="+", metavar="X",
-                   help="start: s, s', l [m], l' [m/s] on the ground, or s, s', gap [m], "
-                        "gap' [m/s], l, l' in the air (default: the track's)")  # fmt: skip
-    stop = p.add_mutually_exclusive_group()
-    stop.add_argument("--t-end", type=float, metavar="T", help="stop at T [s] (default: the "
-                      "track's horizon T)")  # fmt: skip
-    stop.add_argument(
-        "--target",
-        type=float,
-        metavar="S",
-        help=f"stop when s reaches S (track coordinate); at most {T_MAX:g} s",
-    )
-    p.add_argument("--u", type=Path, metavar="FILE.csv",
-                   help="input u = l'' [m/s^2] from a CSV with columns t [s], u (held from each "
-                        "row on); default u = 0")  # fmt: skip
-    p.add_argument("--e", type=float, help="coefficient of restitution at landing, 0..1 (0)")
-    p.add_argument("--h", type=float, help=f"RK4 step [s] (default {H_DEFAULT:g})")
-    add_model_arguments(p, "rider mass [kg] (80; the scenario's 75)")
-    p.add_argument("--backend", choices=("native", "python"), default="native",
-                   help="native C kernels or the generated Python (default: native)")  # fmt: skip
-    p.add_argument("--out", type=Path, required=True, help="output folder")
-    p.add_argument("--quiet", action="store_true", help="no event lines while running")
-    p.add_argument("--no-figures", dest="figures", action="store_false", help="skip the figure")
+    add_options(p, SIMULATE, {"t_max": T_MAX, "h_default": H_DEFAULT})
     return p
 
 
