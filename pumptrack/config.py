@@ -1,10 +1,11 @@
-"""The ``--config FILE.toml`` schema of ``python -m pumptrack.solve``: keys, types, choices.
+"""The ``--config FILE.toml`` schema of ``python -m pumptrack.solve``: keys, types, choices, built
+from the table of options (:mod:`pumptrack.options`), and the plausibility warnings.
 
-Keys are the long options with underscores (``l_bounds``, ``max_iter``, ...), plus ``param``
-(a table of track parameters, as ``--param``), ``params`` (a table of the model parameters, as
-summary.json nests them) and ``no_figures``; ``animate = "mp4"`` is ``--animate mp4``. Every
-value is checked for its type before anything runs; an error names the file, the key, what
-was expected and what was found.
+Keys are the long options with underscores (``l_bounds``, ``max_iter``, ...; ``CdA`` as the model
+names it), plus ``param`` (a table of track parameters, as ``--param``), ``params`` (a table of
+the model parameters, as summary.json nests them) and ``no_figures`` beside ``figures``;
+``animate = "mp4"`` is ``--animate mp4``. Every value is checked for its type before anything
+runs; an error names the file, the key, what was expected and what was found.
 """
 
 from __future__ import annotations
@@ -14,48 +15,38 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
+from pumptrack.cli_common import OPTIONS
 from pumptrack.layout import PARAM_NAMES
-from pumptrack.loss_presets import PRESETS
-from pumptrack.problem import HESSIAN_MODES, OBJECTIVES, SOLVERS
-from pumptrack.view.animation import FORMATS as ANIMATION_FORMATS
+from pumptrack.options import (
+    CHOICE,
+    CONFIG,
+    FLAG,
+    NUMBERS,
+    PATH,
+    TABLE,
+    TEXT,
+    WHOLE,
+    Option,
+)
+from pumptrack.options import NUMBER as ONE_NUMBER
 
 NUMBER = "a number"
-#: key -> (what it must be, unit or choices for the message)
+#: The options a config file takes, by key (a flag's own name too: ``no_figures``).
+KEYS: dict[str, Option] = {key: o for o in OPTIONS if CONFIG in o.commands for key in o.config_keys}
+
+
+def _what(o: Option) -> str:
+    """What a value of ``o`` must be, as an error message says it."""
+    if o.kind == NUMBERS:
+        return f"{o.count} numbers"
+    return {ONE_NUMBER: NUMBER, TABLE: "a table of numbers", PATH: "text",
+            FLAG: "true or false"}.get(o.kind, o.kind)  # fmt: skip
+
+
+#: key -> (what it must be, its unit or choices for the message)
 SCHEMA: dict[str, tuple[str, str]] = {
-    "track": ("text", "a built-in track name or a .toml file"),
-    "scenario": ("choice", "roller-benchmark"),
-    "param": ("table", "track parameters, NAME = number"),
-    "params": ("table", f"model parameters, {' / '.join(PARAM_NAMES)} = number"),
-    "objective": ("choice", ", ".join(OBJECTIVES)),
-    "target": (NUMBER, "s(T) to reach, in the track's coordinate"),
-    "laps": ("whole number", "laps"),
-    "u_weight": (NUMBER, "s^4/m^2"),
-    "power": (NUMBER, "W: periodic, the mean positive link power"),
-    "lap_time": (NUMBER, "s: periodic, the lap time to hold"),
-    "N": ("whole number", "shooting intervals"),
-    "T": (NUMBER, "s"),
-    "h": (NUMBER, "s"),
-    "l_bounds": ("2 numbers", "m"),
-    "u_bounds": ("2 numbers", "m/s^2"),
-    "q": ("4 numbers", "weights of (s, s', l, l')"),
-    "x0": ("4 numbers", "s, s', l [m], l' [m/s]"),
-    "no_lift_off": (NUMBER, "N: the least normal force"),
-    "jumps": ("true or false", "min-time with flight phases"),
-    "grip": (NUMBER, "friction coefficient"),
-    "max_power": (NUMBER, "W"),
-    **{name: (NUMBER, "model parameter") for name in PARAM_NAMES},
-    "losses": ("choice", ", ".join(PRESETS)),
-    "backend": ("choice", "native, python"),
-    "solver": ("choice", ", ".join(SOLVERS)),
-    "hessian": ("choice", ", ".join(HESSIAN_MODES)),
-    "max_iter": ("whole number", "solver iterations"),
-    "out": ("text", "output folder"),
-    "warm_start": ("text", "a trajectory.csv"),
-    "quiet": ("true or false", ""),
-    "figures": ("true or false", ""),
-    "no_figures": ("true or false", ""),
-    "svg": ("true or false", ""),
-    "animate": ("choice", ", ".join(ANIMATION_FORMATS)),
+    key: (_what(o), ", ".join(o.choices) if o.kind == CHOICE else o.unit or "")
+    for key, o in KEYS.items()
 }
 
 
@@ -80,19 +71,18 @@ def _kind(value: Any) -> str:
 
 
 def _check(key: str, value: Any) -> bool:
-    what, detail = SCHEMA[key]
-    if what == NUMBER:
+    o = KEYS[key]
+    if o.kind == ONE_NUMBER:
         return _number(value)
-    if what.endswith(" numbers"):
-        n = int(what.split()[0])
-        return isinstance(value, list) and len(value) == n and all(_number(v) for v in value)
-    if what == "text":
+    if o.kind == NUMBERS:
+        return isinstance(value, list) and len(value) == o.count and all(map(_number, value))
+    if o.kind in (TEXT, PATH):
         return isinstance(value, str)
-    if what == "table":
+    if o.kind == TABLE:
         return isinstance(value, dict) and all(_number(v) for v in value.values())
-    if what == "choice":
-        return value in detail.split(", ")
-    if what == "whole number":
+    if o.kind == CHOICE:
+        return value in o.choices
+    if o.kind == WHOLE:
         return isinstance(value, int) and not isinstance(value, bool)
     return isinstance(value, bool)
 
@@ -129,23 +119,19 @@ def validate(data: dict[str, Any], where: str) -> dict[str, Any]:
             known = ", ".join(PARAM_NAMES)
             raise ConfigError(f"{where}: params.{name} is not one of {known}")
         options.setdefault(name, value)
-    if "no_figures" in options:
-        options["figures"] = not options.pop("no_figures")
+    for key in [k for k in options if KEYS[k].key != k]:  # a flag by its own name: given or not
+        flag = KEYS[key]
+        options[flag.key] = not flag.default if options.pop(key) else flag.default
     return options
 
 
 #: Ranges outside which a value is almost surely a unit slip (centimetres for metres, grams for
-#: kilograms): (setting, low, high, unit, what is sensible). A solve still runs, with a warning.
-PLAUSIBLE: tuple[tuple[str, float, float, str, str], ...] = (
-    ("l_bounds", 0.05, 1.5, "m", "a rider's centre of mass is 0.05-1.5 m from the bike"),
-    ("u_bounds", -200.0, 200.0, "m/s^2", "a rider moves the body at most ~20 g"),
-    ("m_b", 3.0, 60.0, "kg", "bikes weigh 3-60 kg"),
-    ("m_r", 10.0, 200.0, "kg", "riders weigh 10-200 kg"),
-    ("g_grav", 1.0, 30.0, "m/s^2", "g is 9.81 m/s^2 on Earth"),
-    ("c_rr", 0.0, 0.1, "-", "bicycle tyres roll at c_rr 0.002-0.05"),
-    ("CdA", 0.0, 1.5, "m^2", "a rider's drag area is 0.2-0.7 m^2"),
-    ("rho", 0.5, 1.5, "kg/m^3", "air is 0.7-1.3 kg/m^3 from 4000 m to sea level"),
-    ("T", 0.0, 600.0, "s", "a pump-track run lasts seconds to minutes"),
+#: kilograms): (setting, low, high, unit, what is sensible), the table's. A solve still runs,
+#: with a warning.
+PLAUSIBLE: tuple[tuple[str, float, float, str, str], ...] = tuple(
+    (o.key, o.plausible.low, o.plausible.high, o.unit or "-", o.plausible.why)
+    for o in OPTIONS
+    if o.plausible is not None
 )
 
 

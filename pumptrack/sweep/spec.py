@@ -29,12 +29,14 @@ from typing import Any
 import numpy as np
 
 from pumptrack import tracks
-from pumptrack.config import NUMBER, SCHEMA, ConfigError, check, validate
+from pumptrack.config import KEYS, NUMBER, SCHEMA, ConfigError, check, validate
 from pumptrack.layout import PARAM_NAMES
+from pumptrack.options import SWEEP
 
 TABLES = ("base", "grid", "sample")
 #: solve's config keys that are about one run's output, not the problem: refused in a sweep
-RUN_ONLY = ("out", "quiet", "figures", "no_figures")
+#: (the options table's that a sweep does not take: out, quiet, figures, no_figures)
+RUN_ONLY = tuple(key for key, o in KEYS.items() if SWEEP not in o.commands)
 #: settings that can be in [base] but not vary (one initial-guess file for every point)
 BASE_ONLY = ("warm_start",)
 #: the setting names that are file paths (made absolute against the sweep file's folder)
