@@ -13,8 +13,8 @@ from pathlib import Path
 import pytest
 
 from pumptrack import config, options, solve
+from pumptrack import simulate as simulate_cli
 from pumptrack.cli_common import OPTIONS
-from pumptrack.hybrid import cli as simulate_cli
 from pumptrack.problem import HESSIAN_MODES, OBJECTIVES, SOLVERS, OcpSettings
 from pumptrack.sources import REPO
 from pumptrack.view.animation import FORMATS
@@ -90,7 +90,7 @@ def test_unknown_config_key_is_one_line(tmp_path: Path, capsys) -> None:
 
 
 #: The application modules that once declared options of their own.
-DECLARING = ("solve.py", "hybrid/cli.py", "cli_common.py", "config.py")
+DECLARING = ("solve.py", "simulate.py", "cli_common.py", "config.py")
 
 
 def _elements(node: ast.AST) -> list[ast.expr]:
