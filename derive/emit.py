@@ -14,7 +14,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-from pumptrack import layout
+from pumptrack import integrator, layout
 from pumptrack.codegen.emit import (
     CseKernel,
     Kernel,
@@ -54,7 +54,12 @@ def layout_header(digest: str) -> str:
     lines += [f"#define {name} {value}" for name, value in layout.c_header_defines()]
     copies = ", ".join(str(c) for c in layout.RHS_COPIES)
     path = ", ".join(f"PT_OFF_contact_{q}" for q in layout.PATH_QUANTITIES)
+    offsets = ", ".join(repr(float(c)) for c in integrator.STAGE_OFFSETS)
+    weights = ", ".join(repr(float(b)) for b in integrator.STAGE_WEIGHTS)
     lines += [
+        "/* the RK4 tableau (pumptrack/integrator.py): stage offsets c_j and output weights b_j */",
+        f"#define PT_RK4_OFFSETS {{{offsets}}}",
+        f"#define PT_RK4_WEIGHTS {{{weights}}}",
         f"#define PT_RHS_COPIES {{{copies}}}",
         "/* offsets of the path quantities in the contact kernel's output */",
         f"#define PT_PATH_CONTACT_OFFSETS {{{path}}}",

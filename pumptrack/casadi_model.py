@@ -23,7 +23,7 @@ import casadi as ca
 import numpy as np
 
 from pumptrack import dynamics, layout, native
-from pumptrack.integrator import STAGE_OFFSETS, rk4_step
+from pumptrack.integrator import rk4_step, stages
 from pumptrack.params import Params
 from pumptrack.sources import generated_module
 from pumptrack.tracks import Track
@@ -204,14 +204,12 @@ def path_step(
     step = dt if free else h
     p = params.as_array()
     blocks = layout.KERNEL_OUTPUTS["contact"]
-    quantities, slope = [], None
-    for offset in STAGE_OFFSETS:
-        w = x if slope is None else x + offset * step * slope
+    quantities = []
+    for w in stages(ode, x, u, step)[0]:
         z = [w[i] for i in range(layout.N_STATE)] + [u]
         jet = track.jet_ns(layout.KERNEL_JET_ORDER["contact"], w[0], ca)
         cols = generated_module().contact(z, jet, list(p), ca)
         quantities += [cols[blocks[name][0]] for name in layout.PATH_QUANTITIES]
-        slope = ode(w, u)
     inputs = [x, u, dt] if free else [x, u]
     return ca.Function("path_step", inputs, [ca.vertcat(*quantities)], names, ["Q"])
 

@@ -17,9 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pumptrack import dynamics, layout
+from pumptrack import dynamics
 from pumptrack.arrays import FloatArray
-from pumptrack.integrator import STAGE_OFFSETS, STAGE_WEIGHTS
+from pumptrack.integrator import STAGE_OFFSETS, STAGE_WEIGHTS, stages
 from pumptrack.params import Params
 from pumptrack.tracks import Track
 
@@ -61,13 +61,8 @@ class Derived:
 
 def _stages(x: FloatArray, u: FloatArray, h: float, params, backend, track) -> FloatArray:
     """States at the four RK4 stages of every interval, shape (N, 4, 4)."""
-    base = x[:-1]
-    stages = np.empty((base.shape[0], 4, layout.N_STATE))
-    slope = None
-    for i, offset in enumerate(STAGE_OFFSETS):
-        stages[:, i] = base if slope is None else base + offset * h * slope
-        slope = dynamics.rhs(stages[:, i], u, params, backend, track)
-    return stages
+    states, _ = stages(lambda w, uu: dynamics.rhs(w, uu, params, backend, track), x[:-1], u, h)
+    return np.stack(states, axis=1)
 
 
 def evaluate(

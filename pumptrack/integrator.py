@@ -1,4 +1,6 @@
-"""The classical fourth-order Runge-Kutta step, written once for NumPy arrays and CasADi SX."""
+"""The classical fourth-order Runge-Kutta step, written once for NumPy arrays and CasADi SX, and
+its tableau, the one home of the stages for Python, CasADi and C (the native step reads
+:data:`STAGE_OFFSETS` and :data:`STAGE_WEIGHTS` from generated/pumptrack_layout.h)."""
 
 from __future__ import annotations
 
@@ -21,6 +23,19 @@ class Vector(Protocol):
 
 V = TypeVar("V", bound=Vector)
 U = TypeVar("U")
+
+
+def stages(f: Callable[[V, U], V], x: V, u: U, h: float | Any) -> tuple[list[V], list[V]]:
+    """The step's stage states ``w_j = x + c_j h k_{j-1}`` (w_1 = x) and slopes
+    ``k_j = f(w_j, u)``: where the stage quadratures and the stage constraints are evaluated
+    (the next state is ``x + h sum_j b_j k_j``)."""
+    states: list[V] = []
+    slopes: list[V] = []
+    for offset in STAGE_OFFSETS:
+        w = x if not slopes else x + offset * h * slopes[-1]
+        states.append(w)
+        slopes.append(f(w, u))
+    return states, slopes
 
 
 def rk4_step(f: Callable[[V, U], V], x: V, u: U, h: float | Any) -> V:

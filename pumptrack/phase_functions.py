@@ -19,7 +19,7 @@ import casadi as ca
 from pumptrack import layout
 from pumptrack.casadi_model import model_functions, path_step
 from pumptrack.hybrid_model import hybrid_module
-from pumptrack.integrator import STAGE_OFFSETS, STAGE_WEIGHTS
+from pumptrack.integrator import STAGE_WEIGHTS, stages
 from pumptrack.params import Params
 from pumptrack.tracks import Track
 
@@ -52,15 +52,10 @@ def flight_step(params: Params, track: Track, power: bool = False) -> ca.Functio
         at = layout.HYBRID_KERNEL_OUTPUTS["flight_kinematics"]["P_link"][0]
         return _sx_kernel("flight_kinematics", ca.vertcat(w, u), track, params, 0.0)[at]
 
-    slopes, gaps, powers, slope = [], [], [], None
-    for off in STAGE_OFFSETS:
-        w = x if slope is None else x + off * dt * slope
-        gaps.append(w[layout.FLIGHT_GAP])
-        if power:
-            powers.append(link_power(w))
-        slope = f(w)
-        slopes.append(slope)
+    points, slopes = stages(lambda w, _: f(w), x, u, dt)
     x_next = x + dt * sum((wt * k for wt, k in zip(STAGE_WEIGHTS, slopes, strict=True)), ca.SX(0))
+    gaps = [w[layout.FLIGHT_GAP] for w in points]
+    powers = [link_power(w) for w in points] if power else []
     outputs, names = [x_next, ca.vertcat(*gaps)], ["x_next", "gap"]
     if power:
         outputs, names = [*outputs, ca.vertcat(*powers)], [*names, "P_link"]

@@ -67,7 +67,7 @@ def native_headers() -> list[Path]:
 def packaged_generator_sources() -> list[Path]:
     """The generator's sources that ship in the package, in a fixed order."""
     files = sorted((PACKAGE / "codegen").glob("*.py"))
-    files += [PACKAGE / "layout.py"]
+    files += [PACKAGE / "integrator.py", PACKAGE / "layout.py"]
     files += [
         PACKAGE / "tracks" / n for n in ("expressions.py", "jets.py", "spec.py", "symbolic.py")
     ]

@@ -202,7 +202,8 @@ def _ground_nodes(sol: jump_search.JumpSolution) -> tuple[np.ndarray, np.ndarray
 def test_limits_and_losses_compose_with_flight(limited, solution, name: str) -> None:
     """Every limit and the losses apply with flight: the optimum is consistent, no faster than
     without the limit, and the limit holds at the nodes by the native kernels (code apart from
-    the NLP's CasADi functions), where it binds to 1e-6 (max-power, no-lift-off)."""
+    the NLP's CasADi functions), binding where it binds (max-power to 1e-6 relative, no-lift-off
+    to 1e-4 N)."""
     s, sol = limited[name]
     r = sol.result
     assert r.success and sol.consistent
@@ -218,7 +219,8 @@ def test_limits_and_losses_compose_with_flight(limited, solution, name: str) -> 
         assert np.max(contact.power_link) <= 1000.0 * (1 + 1e-6)
     elif name == "no-lift-off":
         assert contact.normal.min() >= 200.0 - 1e-6
-        assert r.min_normal_force == pytest.approx(200.0, abs=1e-6)  # binds at a stage
+        # binds at a stage, to the interior point's distance from an active bound (2.5e-6 N)
+        assert r.min_normal_force == pytest.approx(200.0, abs=1e-4)
     elif name == "grip":
         assert np.max(contact.grip) <= 0.8 * (1 + 1e-6)
     else:  # losses: rolling and air take energy, the energy account closes

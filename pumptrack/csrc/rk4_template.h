@@ -152,8 +152,8 @@ static void rk4(int order, const double *x, double u, int id, const double *p, d
                 double *x_next, double *J, double *H, double *y_path, double *J_path,
                 double *H_path)
 {
-    static const double c_in[4] = {0.0, 0.5, 0.5, 1.0}; /* stage offsets */
-    static const double b_out[4] = {1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0};
+    static const double c_in[4] = PT_RK4_OFFSETS; /* stage offsets */
+    static const double b_out[4] = PT_RK4_WEIGHTS; /* output weights */
     const int nd = RK4_ND;
     jet z, w, k, acc;
     memset(&z, 0, sizeof z);
