@@ -28,3 +28,15 @@ def test_example_runs(script, tmp_path) -> None:
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert "Solve_Succeeded" in proc.stdout or "iterations" in proc.stdout
+
+
+def test_the_readmes_python_runs(tmp_path) -> None:
+    """The README's Python API block runs as printed, and its solves succeed."""
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    (block,) = text.split("```python\n")[1:2]
+    source = block.split("```", 1)[0]
+    script = tmp_path / "readme.py"
+    script.write_text(source + "\nassert result.success and lap.success and acc.shape == (1000,)\n")
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                          cwd=tmp_path, timeout=300)  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
