@@ -20,10 +20,8 @@ from pathlib import Path
 from pumptrack import (
     __version__,
     parallel,
-    passive,
     provenance,
     results,
-    steady,
     steady_summary,
     tracks,
 )
@@ -37,12 +35,11 @@ from pumptrack.cli_common import (
 )
 from pumptrack.config import ConfigError, implausible
 from pumptrack.config import read as read_config
-from pumptrack.evaluation import Evaluation, evaluate_solution
-from pumptrack.guess import Guess, NoGuessError
-from pumptrack.initial_guesses import initial_guess
-from pumptrack.nlp import OcpResult, build_nlp
-from pumptrack.ocp import solve
+from pumptrack.evaluation import Evaluation
+from pumptrack.guess import NoGuessError
+from pumptrack.nlp import OcpResult
 from pumptrack.options import SETTINGS, SOLVE
+from pumptrack.pipeline import SOLVER_NAMES, solve_problem
 from pumptrack.problem import OcpSettings
 from pumptrack.scenario import Scenario
 from pumptrack.scenarios.registry import SCENARIOS, for_track
@@ -82,8 +79,6 @@ def options(argv: list[str] | None) -> dict:
 #: Exit status of a periodic run that found no steady lap at the given losses and answers with
 #: the largest loss scale that holds one (summary.json's periodic.max_loss_scale).
 EXIT_NO_STEADY_LAP = 3
-#: How the solvers are named in messages.
-SOLVER_NAMES = {"ipopt": "IPOPT", "fatrop": "fatrop"}
 #: The options that set OcpSettings fields (the table's: key -> field, e.g. N -> intervals).
 SETTING_KEYS = tuple(SETTINGS)
 
@@ -192,16 +187,17 @@ def run(opts: dict, settings: OcpSettings) -> int:
     except OSError as exc:
         raise InputError(f"cannot create output folder {out}: {exc}") from exc
     say = (lambda _: None) if opts["quiet"] else (lambda line: print(line, flush=True))
+    scenarios = for_track(settings.track)
+    progress = None if opts["quiet"] else say
     try:
-        result, outcome = _solve(settings, opts, guess, say)
+        solved = solve_problem(settings, opts["backend"], guess, say, progress, None, scenarios)
     except NoGuessError as exc:
         raise InputError(str(exc)) from exc
-    runs = passive.runs_for(result)
-    evaluation = evaluate_solution(result, runs)
-    scenarios = for_track(settings.track)
-    summary = results.summarize(result, runs, evaluation, scenarios)
-    if settings.objective == "periodic":
-        summary["periodic"] = steady_summary.summary(settings, result, outcome, runs)
+    result, outcome, runs = solved.result, solved.outcome, solved.runs
+    evaluation, summary = solved.evaluation, solved.summary
+    if result.fallback_from:
+        print(f"pumptrack: fatrop did not succeed ({result.fallback_from}); the result is "
+              "IPOPT's, from the same guess (--solver chooses)", file=sys.stderr)  # fmt: skip
     summary["provenance"] = provenance.record(settings.track.spec.digest, opts.get("argv"))
     results.write_trajectory(out / "trajectory.csv", result, evaluation.optimum)
     results.write_warm_start(out / results.WARM_START_FILE, result)
@@ -224,38 +220,6 @@ def run(opts: dict, settings: OcpSettings) -> int:
         )
         return 1
     return 0
-
-
-def _solve(
-    settings: OcpSettings, opts: dict, guess: Guess | None, say: Callable[[str], None]
-) -> tuple[OcpResult, steady.Outcome | None]:
-    """The solve: periodic by continuation in the loss scale (unless warm-started), the others
-    from their guess on one NLP."""
-    if settings.objective == "periodic" and guess is None:
-        say("pumptrack: solving the periodic problem by continuation in the loss scale "
-            f"(N = {settings.N}, {SOLVER_NAMES[settings.solver]}) ...")  # fmt: skip
-        outcome = steady.solve(settings, opts["backend"], say)
-        return outcome.result, outcome
-    say(f"pumptrack: building the NLP (N = {settings.N}, backend {opts['backend']}) ...")
-    nlp = build_nlp(
-        settings,
-        opts["backend"],
-        progress=None if opts["quiet"] else say,
-        warm_start=guess is not None and guess.lam_x is not None,
-    )
-    solver = SOLVER_NAMES[settings.solver]
-    if settings.solver == "fatrop":
-        solver += " (no per-iteration progress)"
-    say(
-        f"pumptrack: NLP built in {nlp.build_seconds:.2f} s on the {nlp.backend} backend; "
-        f"solving the {settings.objective} problem with {solver}"
-    )
-    guess = guess if guess is not None else initial_guess(settings, nlp.backend)
-    result = solve(settings, guess=guess, nlp=nlp, progress=None if opts["quiet"] else say)
-    if result.fallback_from:
-        print(f"pumptrack: fatrop did not succeed ({result.fallback_from}); the result is "
-              "IPOPT's, from the same guess (--solver chooses)", file=sys.stderr)  # fmt: skip
-    return result, None
 
 
 def _views(out: Path, opts: dict, result: OcpResult, evaluation: Evaluation, say):

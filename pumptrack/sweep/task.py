@@ -18,11 +18,12 @@ from typing import Any
 
 import numpy as np
 
-from pumptrack import passive, results
-from pumptrack.evaluation import Evaluation, evaluate_solution
+from pumptrack import results
+from pumptrack.evaluation import Evaluation
 from pumptrack.guess import Guess
-from pumptrack.nlp import WARM_START_OPTIONS, OcpResult, build_nlp
-from pumptrack.ocp import solve
+from pumptrack.nlp import WARM_START_OPTIONS, OcpResult
+from pumptrack.pipeline import solve_problem
+from pumptrack.scenarios.registry import for_track
 from pumptrack.sweep.points import settings_of
 
 #: IPOPT options for a start from a neighbour's solution and multipliers: that point is near,
@@ -101,16 +102,12 @@ def solve_point(
     start, cpu = time.perf_counter(), time.process_time()
     settings = settings_of(opts)
     guess, warm_from = _guess(opts, settings, neighbour)
-    if warm_from is not None:
-        nlp = build_nlp(settings, opts.get("backend", "native"), warm_start=True,
-                        solver_options={"ipopt": NEIGHBOUR_OPTIONS})  # fmt: skip
-    else:
-        has_duals = guess is not None and guess.lam_x is not None
-        nlp = build_nlp(settings, opts.get("backend", "native"), warm_start=has_duals)
-    result = solve(settings, guess=guess, nlp=nlp)
-    runs = passive.runs_for(result)
-    evaluation = evaluate_solution(result, runs)
-    summary = results.summarize(result, runs, evaluation)
+    # IPOPT's warm-start options only for IPOPT (fatrop refuses an "ipopt" entry)
+    neighbour_ipopt = warm_from is not None and settings.solver == "ipopt"
+    options = {"ipopt": NEIGHBOUR_OPTIONS} if neighbour_ipopt else None
+    solved = solve_problem(settings, opts.get("backend", "native"), guess, solver_options=options,
+                           scenarios=for_track(settings.track))  # fmt: skip
+    result, evaluation, summary = solved.result, solved.evaluation, dict(solved.summary)
     for key in NOT_IN_ROW:
         summary.pop(key, None)
     row = {
