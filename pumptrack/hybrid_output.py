@@ -13,16 +13,16 @@ step, with the step's u at both ends).
 
 from __future__ import annotations
 
-import csv
 import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from pumptrack import dynamics, layout
+from pumptrack import dynamics, layout, trajectory_table
 from pumptrack.event_rollout import FLIGHT, GROUND, LANDING, HybridRun, HybridSettings
 from pumptrack.hybrid_model import HybridModel
+from pumptrack.trajectory_table import Column
 
 
 @dataclass(frozen=True)
@@ -113,17 +113,13 @@ def column_units(model: HybridModel) -> dict[str, str]:
 
 def write_trajectory(path: Path, model: HybridModel, run: HybridRun, tab: RunTable) -> None:
     """trajectory.csv."""
-    with path.open("w", newline="", encoding="utf-8") as f:
-        writer = csv.writer(f)
-        writer.writerow(columns(model.track.coordinate))
-        for k in range(run.t.shape[0]):
-            n = "" if np.isnan(tab.normal[k]) else repr(float(tab.normal[k]))
-            values = (*run.x[k], run.u[k], tab.bike[k, 0], tab.bike[k, 2], tab.rider[k, 0],
-                      tab.rider[k, 2], tab.speed[k])  # fmt: skip
-            energies = (tab.power[k], tab.kinetic[k], tab.potential[k], tab.energy[k])
-            writer.writerow([repr(float(run.t[k])), str(run.mode[k]),
-                             *(repr(float(v)) for v in values), n,
-                             *(repr(float(v)) for v in energies)])  # fmt: skip
+    values = (run.t, run.mode, *run.x.T, run.u, tab.bike[:, 0], tab.bike[:, 2], tab.rider[:, 0],
+              tab.rider[:, 2], tab.speed, tab.normal, tab.power, tab.kinetic, tab.potential,
+              tab.energy)  # fmt: skip
+    units = column_units(model)
+    trajectory_table.write(
+        path, [Column(n, unit, v) for (n, unit), v in zip(units.items(), values, strict=True)]
+    )
 
 
 def _work(run: HybridRun, start: np.ndarray, end: np.ndarray) -> float:

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pumptrack import derived, tracks
+from pumptrack import derived, tracks, trajectory_table
 from pumptrack.arrays import FloatArray
 from pumptrack.derived import Derived
 from pumptrack.evaluation import Evaluation
@@ -30,6 +30,7 @@ from pumptrack.problem import FREE_TIME, OcpSettings
 from pumptrack.scenario import Scenario
 from pumptrack.tracks import Track
 from pumptrack.trajectory import LAP_TOL, Trajectory, lap_times, resample, time_to_reach
+from pumptrack.trajectory_table import Column
 
 #: trajectory.csv's columns after the state, input and speed: the contact forces [N], the grip
 #: [-] and the rider's powers [W] (pumptrack.derived), evaluated with the input held from there.
@@ -143,15 +144,12 @@ def _laps_done(result: OcpResult) -> int:
 def write_trajectory(path: Path, result: OcpResult, optimum: Derived) -> None:
     """trajectory.csv of the solution, with its derived quantities (``optimum``)."""
     c = optimum.contact
-    extra = np.column_stack([c.normal, c.along, c.lateral, c.grip, c.power_link, c.power_internal])
-    with path.open("w", newline="", encoding="utf-8") as f:
-        writer = csv.writer(f)
-        writer.writerow(trajectory_columns(result.settings.track.coordinate))
-        for k in range(result.x.shape[0]):
-            u = repr(float(result.u[k])) if k < result.u.shape[0] else ""
-            row = [repr(float(result.t[k])), *(repr(float(v)) for v in result.x[k])]
-            more = [repr(float(v)) for v in extra[k]]
-            writer.writerow([*row, u, repr(float(optimum.kin.speed[k])), *more])
+    values = (result.t, *result.x.T, np.append(result.u, np.nan), optimum.kin.speed, c.normal,
+              c.along, c.lateral, c.grip, c.power_link, c.power_internal)  # fmt: skip
+    units = column_units(result.settings.track)
+    trajectory_table.write(
+        path, [Column(n, unit, v) for (n, unit), v in zip(units.items(), values, strict=True)]
+    )
 
 
 def write_summary(path: Path, summary: dict) -> None:
