@@ -230,7 +230,8 @@ def _views(out: Path, opts: dict, result: OcpResult, evaluation: Evaluation, say
     say("pumptrack: writing ride.html (3-D viewer) ...")
     animations = [opts["animate"]] if opts.get("animate") else []
     try:
-        return view.write(out, result, evaluation.optimum, animations, say)
+        return view.write(out, result.trajectory(), result.settings.track, evaluation.optimum,
+                          result.backend, animations, say)  # fmt: skip
     except RuntimeError as exc:  # e.g. the plotly package missing: the results stand
         print(f"pumptrack: ride.html not written: {exc}", file=sys.stderr)
         return []

@@ -125,7 +125,7 @@ def test_flat_tracks_are_drawn_with_exaggerated_heights() -> None:
         result = ocp.solve(OcpSettings(track=tracks.load(name)))  # the track's own T
         s = result.settings
         optimum = derived.evaluate(result.t, result.x, result.u, s.h, s.params, s.track)
-        sc = scene.build(result, optimum)
+        sc = scene.build(result.trajectory(), result.settings.track, optimum, result.backend)
         points = np.concatenate([sc.surface.reshape(3, -1).T, sc.bike, sc.rider])
         horizontal, height = scene.geometry_size(points)
         shown = sc.z_exaggeration * height

@@ -11,7 +11,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from pumptrack import derived
-from pumptrack.nlp import OcpResult
+from pumptrack.tracks import Track
+from pumptrack.trajectory import Trajectory
 from pumptrack.view import page
 from pumptrack.view.scene import Scene, build
 
@@ -29,14 +30,17 @@ def heading(sc: Scene) -> str:
 
 def write(
     out: Path,
-    result: OcpResult,
+    traj: Trajectory,
+    track: Track,
     optimum: derived.Derived,
+    backend: str = "native",
     animations: Sequence[str] = (),
     say: Callable[[str], None] | None = None,
 ) -> list[str]:
-    """Write ``out``/ride.html and ride.<fmt> for each of ``animations``; the names written."""
-    sc = build(result, optimum)
-    page.write(out / page.FILE, sc, result.h, heading(sc))
+    """Write ``out``/ride.html of a run (its trajectory on a uniform grid and its derived
+    quantities) and ride.<fmt> for each of ``animations``; the names written."""
+    sc = build(traj, track, optimum, backend)
+    page.write(out / page.FILE, sc, float(traj.t[1] - traj.t[0]), heading(sc))
     names = [page.FILE]
     if animations:
         # lazy: matplotlib and ffmpeg, only for an animation

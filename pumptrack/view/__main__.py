@@ -36,7 +36,8 @@ def main(argv: list[str] | None = None) -> int:
     )
     if say is not None:
         say(f"pumptrack: writing ride.html to {folder}/ ...")
-    names = view.write(folder, result, optimum, [f for f in FORMATS if getattr(args, f)], say)
+    asked = [f for f in FORMATS if getattr(args, f)]
+    names = view.write(folder, result.trajectory(), s.track, optimum, result.backend, asked, say)
     print(f"wrote {', '.join(names)} to {folder}/")
     return 0
 

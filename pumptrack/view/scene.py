@@ -14,9 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from pumptrack import derived, layout
-from pumptrack.nlp import OcpResult
 from pumptrack.tracks import Track
-from pumptrack.trajectory import values_at
+from pumptrack.trajectory import Trajectory, values_at
 
 #: Half width of the drawn track surface either side of the bike's line [m].
 RIBBON_HALF_WIDTH = 1.0
@@ -103,12 +102,14 @@ def _arrows(bike: np.ndarray, force: np.ndarray, scale: float, along: np.ndarray
     return np.stack([tip, tip + back + spread, tip + back - spread], axis=1)
 
 
-def build(result: OcpResult, optimum: derived.Derived) -> Scene:
-    """The scene of a solved run, from its derived quantities (kinematics and contact)."""
+def build(
+    traj: Trajectory, track: Track, optimum: derived.Derived, backend: str = "native"
+) -> Scene:
+    """The scene of a run on the ground, from its trajectory and its derived quantities
+    (kinematics and contact): any run, solved or rolled out."""
     kin, contact = optimum.kin, optimum.contact
-    return compose(result.settings.track, result.t, result.x[:, 0],
-                   result.x[:, layout.STATE_L], kin.speed, contact.normal, kin.bike, kin.rider,
-                   contact.force, result.backend)  # fmt: skip
+    return compose(track, traj.t, traj.x[:, 0], traj.x[:, layout.STATE_L], kin.speed,
+                   contact.normal, kin.bike, kin.rider, contact.force, backend)  # fmt: skip
 
 
 def compose(
