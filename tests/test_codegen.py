@@ -34,6 +34,7 @@ MECHANICS_KERNELS = ("rhs", "rhs_jac", "sdd_hess", "kinematics", "contact")
 N_POINTS = 10_000
 
 
+@pytest.mark.slow  # regenerates everything (python -m derive): half a minute
 def test_generated_is_fresh_and_independent_of_hash_seed(tmp_path: Path) -> None:
     """Regenerating (with another hash seed) gives the committed files byte for byte."""
     env = {**os.environ, "PYTHONHASHSEED": "12345"}
@@ -167,6 +168,7 @@ def paper_concrete(mech: Mechanics):
 # --- generated jets -----------------------------------------------------------------------
 
 
+@pytest.mark.slow  # SymPy's jets, lambdified
 @pytest.mark.parametrize("case", range(len(PAPER_CASES)))
 def test_paper_and_rollers_jets_equal_sympy_derivatives(sympy_jets, case: int) -> None:
     """track.jet (generated raw kernels, composition) on both backends = SymPy's c, n, nu jets."""
@@ -218,6 +220,7 @@ def test_banked_jet_of_the_oval() -> None:
 # --- generic kernels ----------------------------------------------------------------------
 
 
+@pytest.mark.slow  # the kernels fixture (10 s of SymPy) and 10,000-point lambdified references
 @pytest.mark.parametrize("name", MECHANICS_KERNELS)
 def test_native_python_and_sympy_agree_on_the_paper(
     kernels: list[Kernel], sympy_jets, name: str
@@ -234,6 +237,7 @@ def test_native_python_and_sympy_agree_on_the_paper(
             assert _rel(got, ref) < 1e-12, f"{name} on {backend}, parameters {params}, {values}"
 
 
+@pytest.mark.slow  # s'' differentiated twice on the SymPy torus
 def test_paper_acceleration_and_derivatives_equal_the_concrete_torus(paper_concrete) -> None:
     """s'', d s''/dz and d2 s''/dz2 of the generated kernels = SymPy on the torus directly."""
     for seed, (params, values) in enumerate(PAPER_CASES):
@@ -251,7 +255,9 @@ def test_paper_acceleration_and_derivatives_equal_the_concrete_torus(paper_concr
             assert _rel(grad, want[:, 1 : 1 + layout.N_Z]) < 1e-12
 
 
-@pytest.mark.parametrize("track_name", ["rollers", "oval", "oval-survey"])
+@pytest.mark.parametrize(
+    "track_name", ["rollers", "oval", pytest.param("oval-survey", marks=pytest.mark.slow)]
+)
 @pytest.mark.parametrize("name", MECHANICS_KERNELS)
 def test_native_and_python_agree_on_other_tracks(track_name: str, name: str) -> None:
     track = tracks.load(track_name)
@@ -264,6 +270,7 @@ def test_native_and_python_agree_on_other_tracks(track_name: str, name: str) -> 
         assert _rel(native, python) < 1e-12, f"{name} on {track_name}, {params}"
 
 
+@pytest.mark.slow  # the kernels fixture
 def test_composition_kernels_equal_sympy(kernels: list[Kernel]) -> None:
     """normalise_jet, upright_jet and banked_jet (generated Python) at random jets."""
     module = generated_module()
@@ -281,6 +288,7 @@ def test_composition_kernels_equal_sympy(kernels: list[Kernel]) -> None:
         assert _rel(got, want) < 1e-12, name
 
 
+@pytest.mark.slow  # the kernels fixture
 def test_cse_reduces_and_preserves_value(kernels: list[Kernel]) -> None:
     """CSE'd and plain expressions give the same numbers, and CSE shrinks the count."""
     for name in ("rhs", "normalise_jet"):

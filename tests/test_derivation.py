@@ -50,6 +50,7 @@ def test_canonical_form_detects_a_wrong_term(paper_terms: dict[str, sp.Expr]) ->
     assert check_appendix.trig_canonical(sp.sin(phi) ** 2 + sp.cos(phi) ** 2 - 1) == 0
 
 
+@pytest.mark.slow  # Euler-Lagrange on the torus, then trig canonical forms
 def test_generic_mechanics_equal_direct_lagrange_on_the_paper_track(
     paper_terms: dict[str, sp.Expr],
 ) -> None:
@@ -191,7 +192,10 @@ def test_energy_cases_cover_every_builtin_track() -> None:
     assert {name for name, *_ in ENERGY_CASES.values()} == set(tracks.builtin_names())
 
 
-@pytest.mark.parametrize("case", list(ENERGY_CASES))
+@pytest.mark.parametrize(
+    "case",
+    [c if c != "oval-survey" else pytest.param(c, marks=pytest.mark.slow) for c in ENERGY_CASES],
+)
 def test_energy_is_conserved_with_fourth_order_drift(case: str) -> None:
     coarse = _energy_drift(case, 0.02)
     fine = _energy_drift(case, 0.01)
@@ -200,6 +204,7 @@ def test_energy_is_conserved_with_fourth_order_drift(case: str) -> None:
     assert 10.0 < coarse / fine < 24.0
 
 
+@pytest.mark.slow  # SymPy's K + U lambdified, on every track
 def test_energy_of_the_generated_kinematics_matches_sympy() -> None:
     """K + U from the kinematics kernel = K + U of the SymPy mechanics, on each track."""
     _, energy = _energy_functions()
@@ -225,6 +230,7 @@ def test_mass_term_is_positive_over_the_domain(paper_terms: dict[str, sp.Expr]) 
         assert np.min(mass(grid_phi, grid_l, *values)) > 0.0
 
 
+@pytest.mark.slow  # SymPy's M lambdified, on 65,000 points of every track
 def test_mass_term_is_positive_on_every_track(mech: Mechanics) -> None:
     mass = sp.lambdify((Z, jet_symbols(), PARAMS), mech.M, "numpy")
     for name in tracks.builtin_names():
