@@ -34,6 +34,7 @@ def _run(env_extra: dict[str, str]) -> subprocess.CompletedProcess[str]:
     )
 
 
+@pytest.mark.slow  # two builds of the library from scratch
 @needs_compiler
 def test_empty_cache_builds_then_reuses(tmp_path: Path) -> None:
     first = _run({"PUMPTRACK_CACHE_DIR": str(tmp_path)})
@@ -47,6 +48,7 @@ def test_empty_cache_builds_then_reuses(tmp_path: Path) -> None:
     assert third.stdout.startswith("native ") and "None" not in third.stdout.split("\n")[0]
 
 
+@pytest.mark.slow  # two builds of the library from scratch
 @needs_compiler
 def test_corrupted_cache_is_detected_and_rebuilt(tmp_path: Path, monkeypatch) -> None:
     monkeypatch.setenv("PUMPTRACK_CACHE_DIR", str(tmp_path))
@@ -62,6 +64,7 @@ def test_corrupted_cache_is_detected_and_rebuilt(tmp_path: Path, monkeypatch) ->
     assert again is None
 
 
+@pytest.mark.slow  # a build from scratch, twice at once
 @needs_compiler
 def test_two_processes_building_at_once_both_succeed(tmp_path: Path) -> None:
     env = {**os.environ, "PUMPTRACK_CACHE_DIR": str(tmp_path)}

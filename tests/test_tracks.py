@@ -116,6 +116,7 @@ def test_sampled_paper_track_reproduces_the_optimum(tmp_path: Path) -> None:
     assert ours.x[-1, 0] == pytest.approx(ref.x[-1, 0], rel=1e-10)
 
 
+@pytest.mark.slow  # six passive runs, three on the 156-point survey
 def test_survey_track_reproduces_the_oval_lap_times() -> None:
     """oval-survey (156 points every 0.25 m, with bank) against the closed-form oval."""
     oval, survey = tracks.load("oval"), tracks.load("oval-survey")
@@ -136,6 +137,7 @@ def _user_rollers(folder: Path, text_change: tuple[str, str] = ("", "")) -> Path
     return path
 
 
+@pytest.mark.slow  # a user's track derived and built in an empty cache, in two processes
 def test_user_track_file_is_generated_cached_and_equals_the_builtin(tmp_path: Path) -> None:
     """A copy of the rollers file as a user track: derived and compiled into the cache on first
     use, then loaded from it; its dynamics equal the built-in's."""
@@ -175,7 +177,13 @@ HOSTILE = {
 }
 
 
-@pytest.mark.parametrize("case", sorted(HOSTILE))
+@pytest.mark.parametrize(
+    "case",  # each case a new process: two stay quick, a parse refusal and a value refusal
+    [
+        c if c in ("import", "NaN") else pytest.param(c, marks=pytest.mark.slow)
+        for c in sorted(HOSTILE)
+    ],
+)
 def test_hostile_track_files_are_refused_before_any_derivation(tmp_path: Path, case: str) -> None:
     old, new, token = HOSTILE[case]
     path = _user_rollers(tmp_path, (old, new))
@@ -260,7 +268,14 @@ def test_survey_files_are_fresh(tmp_path: Path) -> None:
         assert path.read_bytes() == (BUILTIN_TRACKS / path.name).read_bytes(), path.name
 
 
-@pytest.mark.parametrize("name", ["rollers", "oval", "oval-survey"])
+@pytest.mark.parametrize(
+    "name",
+    [
+        "rollers",
+        pytest.param("oval", marks=pytest.mark.slow),
+        pytest.param("oval-survey", marks=pytest.mark.slow),
+    ],
+)
 def test_python_fallback_reaches_the_native_optimum(name: str) -> None:
     """Every track works without a C compiler: CasADi SX of the generated Python and the jet."""
     settings = OcpSettings(track=tracks.load(name), T=1.0)
@@ -280,6 +295,7 @@ def test_an_edited_track_file_is_read_again(tmp_path: Path) -> None:
     assert tracks.load(str(path)).parameters["A"] == 0.15
 
 
+@pytest.mark.slow  # a user's track derived and built in an empty cache, twice at once
 def test_two_processes_deriving_one_new_track_at_once(tmp_path: Path) -> None:
     """First uses racing in an empty cache both succeed and leave one generated folder."""
     path = _user_rollers(tmp_path)
@@ -298,6 +314,7 @@ def test_two_processes_deriving_one_new_track_at_once(tmp_path: Path) -> None:
     assert len(list((tmp_path / "cache" / "tracks").iterdir())) == 1
 
 
+@pytest.mark.slow  # a user's track derived twice, in new processes
 def test_user_track_code_is_the_same_whatever_the_hash_seed(tmp_path: Path) -> None:
     """The jet code generated for a user's file is byte-identical across hash seeds."""
     path = _user_rollers(tmp_path, ('rider = "vertical"', 'rider = "normal"\nbank = "0.1*x"'))
