@@ -36,6 +36,7 @@ def _by_start(solution: jump_solve.JumpSolution, start: str) -> jump_solve.JumpS
     return next(c for c in solution.candidates if c.start == start)
 
 
+@pytest.mark.slow  # the solution fixture: every sequence solved with jumps
 def test_every_sequence_optimum_keeps_its_constraints(
     solution: jump_solve.JumpSolution, settings: OcpSettings
 ) -> None:
@@ -60,6 +61,7 @@ def test_every_sequence_optimum_keeps_its_constraints(
         assert r.phases[-1].x[-1, 0] == pytest.approx(settings.target, abs=1e-9)
 
 
+@pytest.mark.slow  # the solution fixture: every sequence solved with jumps
 def test_the_passive_sequence_flies_and_loses_energy_at_landing(
     solution: jump_solve.JumpSolution,
 ) -> None:
@@ -73,6 +75,7 @@ def test_the_passive_sequence_flies_and_loses_energy_at_landing(
     assert landing.energy_change < -100.0
 
 
+@pytest.mark.slow  # the solution fixture: every sequence solved with jumps
 def test_replay_through_the_simulator_agrees(
     solution: jump_solve.JumpSolution, settings: OcpSettings
 ) -> None:
@@ -99,6 +102,7 @@ def test_replay_through_the_simulator_agrees(
         assert abs(fine.time_to_target - r.T) < 1e-6
 
 
+@pytest.mark.slow  # the solution fixture: every sequence solved with jumps
 def test_optimum_beats_passive_and_matches_the_ground_only_solver(
     solution: jump_solve.JumpSolution, settings: OcpSettings
 ) -> None:

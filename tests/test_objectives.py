@@ -102,6 +102,7 @@ def test_both_solvers_reach_the_same_minimum_time(lap: OcpResult) -> None:
     assert np.max(np.abs(again.x[:, 1] - lap.x[:, 1])) < 5e-6
 
 
+@pytest.mark.slow  # a min-time solve on the Python backend
 def test_native_and_python_backends_agree() -> None:
     settings = OcpSettings(objective="min-time", intervals=100, solver="ipopt")
     native, python = (ocp.solve(settings, backend=b) for b in ("native", "python"))
@@ -283,6 +284,7 @@ def test_a_power_limit_holds_at_every_stage_of_the_fastest_lap() -> None:
     assert limited["fatrop"].T == pytest.approx(limited["ipopt"].T, rel=1e-8)
 
 
+@pytest.mark.slow  # two solves with a path limit
 def test_fatrop_keeps_the_path_limits_of_the_paper_problem() -> None:
     """fatrop with a path limit (its rows stage by stage) reaches IPOPT's optimum."""
     runs = {s: ocp.solve(OcpSettings(max_power=1500.0, solver=s)) for s in ("ipopt", "fatrop")}
@@ -293,6 +295,7 @@ def test_fatrop_keeps_the_path_limits_of_the_paper_problem() -> None:
     assert OcpSettings(objective="min-time", grip=0.5).solver == "ipopt"
 
 
+@pytest.mark.slow  # two min-time solves at N = 500
 def test_a_default_fatrop_that_stops_hands_over_to_ipopt(monkeypatch) -> None:
     """fatrop is the default of min-time where it is faster; where it stops, IPOPT solves the
     same problem from the same guess, and the result says so. A chosen fatrop is kept."""

@@ -52,6 +52,7 @@ def test_bounds_hold(native: OcpResult) -> None:
     assert np.isclose(native.x[:, 2].max(), s.l_bounds[1], atol=1e-6)
 
 
+@pytest.mark.slow  # the python fixture: the paper's solve on the Python backend
 def test_native_and_fallback_reach_the_same_optimum(native: OcpResult, python: OcpResult) -> None:
     assert python.backend == "python" and python.status == "Solve_Succeeded"
     assert native.backend == ("native" if native_available() else "python")

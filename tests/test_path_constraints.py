@@ -75,7 +75,11 @@ def test_stage_quantities_are_the_contact_kernel_at_the_rk4_stages() -> None:
 
 @pytest.mark.parametrize(
     ("limit", "value"),
-    [("max_power", 1539.0), ("min_normal_force", 1000.0), ("grip", 0.2)],
+    [
+        ("max_power", 1539.0),
+        ("min_normal_force", 1000.0),
+        pytest.param("grip", 0.2, marks=pytest.mark.slow),
+    ],
 )
 def test_each_limit_binds_and_holds_at_every_stage(free, limit: str, value: float) -> None:
     result = ocp.solve(OcpSettings(**{limit: value}))
@@ -96,6 +100,7 @@ def test_each_limit_binds_and_holds_at_every_stage(free, limit: str, value: floa
     assert result.x[-1, 0] < free.x[-1, 0]  # and it costs distance
 
 
+@pytest.mark.slow  # two solves on the oval
 def test_no_lift_off_keeps_the_oval_optimum_on_the_ground() -> None:
     track = tracks.load("oval")
     free = ocp.solve(OcpSettings(track=track))

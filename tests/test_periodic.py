@@ -51,6 +51,7 @@ def _evaluate(result: OcpResult) -> derived.Derived:
     return derived.evaluate(result.t, result.x, result.u, result.h, s.params, s.track)
 
 
+@pytest.mark.slow  # the steady_lap and fastest fixtures: two steady laps
 @pytest.mark.parametrize("which", ["steady_lap", "fastest"])
 def test_the_steady_lap_is_periodic_on_the_ground_within_its_bounds(which, request) -> None:
     outcome: steady.Outcome = request.getfixturevalue(which)
@@ -68,6 +69,7 @@ def test_the_steady_lap_is_periodic_on_the_ground_within_its_bounds(which, reque
     assert np.all(result.u >= s.u_bounds[0]) and np.all(result.u <= s.u_bounds[1])
 
 
+@pytest.mark.slow  # the steady_lap fixture: a steady lap in a given time
 def test_the_lap_time_mode_holds_its_lap_time_with_the_least_work(steady_lap) -> None:
     result = steady_lap.result
     assert result.T == LAP_TIME
@@ -76,6 +78,7 @@ def test_the_lap_time_mode_holds_its_lap_time_with_the_least_work(steady_lap) ->
     assert d.work_link_positive[-1] >= d.work_link[-1] > 0  # the rider does net work
 
 
+@pytest.mark.slow  # the fastest fixture: a steady lap at a power budget
 def test_the_power_budget_is_met_and_active(fastest) -> None:
     result = fastest.result
     mean = derived.mean_positive_power(_evaluate(result))
@@ -84,12 +87,14 @@ def test_the_power_budget_is_met_and_active(fastest) -> None:
     assert result.objective == pytest.approx(result.T, rel=1e-12)
 
 
+@pytest.mark.slow  # the fastest fixture: a steady lap at a power budget
 def test_more_power_holds_a_faster_lap(fastest, steady_lap) -> None:
     """8 s needs about 100 W: 150 W holds a shorter lap."""
     assert steady_lap.result.objective < POWER
     assert fastest.result.T < LAP_TIME
 
 
+@pytest.mark.slow  # the steady_lap and fastest fixtures: two steady laps
 @pytest.mark.parametrize("which", ["steady_lap", "fastest"])
 def test_positive_work_is_the_stage_quadrature_of_an_independent_replay(which, request) -> None:
     """W+ from the slacks is exactly what RK4 gives for the augmented state W' = max(P_link, 0)
@@ -129,6 +134,7 @@ def test_positive_work_is_the_stage_quadrature_of_an_independent_replay(which, r
     assert abs(mean_8 - mean_2) < abs(mean_2 - mean_1)
 
 
+@pytest.mark.slow  # the steady_lap fixture: a steady lap in a given time
 def test_coasting_from_the_entry_speed_loses_the_lap(steady_lap) -> None:
     """The passive comparison: u = 0 from the steady lap's entry state with the losses."""
     result = steady_lap.result
@@ -148,6 +154,7 @@ def ocp_passive(result: OcpResult):
     return runs
 
 
+@pytest.mark.slow  # the steady_lap fixture: a steady lap in a given time
 def test_native_and_python_backends_agree(steady_lap) -> None:
     """The python backend's problem (CasADi SX of the generated kernels, its own derivatives),
     restarted from the native optimum and its multipliers, is at its optimum there too: the
@@ -196,6 +203,7 @@ def test_command_line_refusals_are_one_line(tmp_path, args, message, capsys) -> 
     assert message in err and err.count("\n") == 1 and "Traceback" not in err
 
 
+@pytest.mark.slow  # a steady lap through the command line
 def test_command_line_writes_the_steady_lap(tmp_path, capsys) -> None:
     out = tmp_path / "steady"
     args = ["--quiet", "--no-figures", "--track", "oval", "--losses", "asphalt", "--lap-time",

@@ -67,7 +67,9 @@ def test_trajectory_csv(paper_run: Path) -> None:
     assert float(rows[-1][1]) == summary["s_T"]
 
 
-@pytest.mark.parametrize(("track", "coordinate"), [("rollers", "x"), ("oval", "s")])
+@pytest.mark.parametrize(
+    ("track", "coordinate"), [("rollers", "x"), pytest.param("oval", "s", marks=pytest.mark.slow)]
+)
 def test_other_tracks_solve_with_their_own_columns(tmp_path: Path, track, coordinate) -> None:
     out = tmp_path / track
     assert solve.main(["--quiet", "--no-figures", "--track", track, "--out", str(out)]) == 0
