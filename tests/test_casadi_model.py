@@ -49,7 +49,9 @@ def test_cases_cover_every_builtin_track() -> None:
 
 
 @needs_native
-@pytest.mark.parametrize("label", list(CASES))
+@pytest.mark.parametrize(
+    "label", [c if c != "oval-survey" else pytest.param(c, marks=pytest.mark.slow) for c in CASES]
+)
 @pytest.mark.parametrize("which", ["ode", "step"])
 def test_native_derivatives_match_casadi_ad(label: str, which: str) -> None:
     params, track = _case(label)
@@ -84,6 +86,7 @@ def test_rejects_bad_step() -> None:
         model_functions(h=-0.01)
 
 
+@pytest.mark.slow  # the Python backend's step on every track
 def test_tracks_and_parameters_change_the_functions() -> None:
     x0, u = np.array([0.3, 1.2, 0.5, 0.1]), 4.0
     steps = [

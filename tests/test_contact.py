@@ -50,7 +50,9 @@ def test_ground_power_is_link_minus_internal_power(name: str) -> None:
         assert np.max(np.abs(a - b)) <= 1e-10 * np.max(np.abs(b))
 
 
-@pytest.mark.parametrize("name", TRACKS)
+@pytest.mark.parametrize(
+    "name", ["paper", "rollers", "oval", pytest.param("oval-survey", marks=pytest.mark.slow)]
+)
 def test_link_power_is_the_rate_of_change_of_energy(name: str) -> None:
     """d(K + U)/dt along the flow (central differences) equals P_link at random states."""
     track = tracks.load(name)

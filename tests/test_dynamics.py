@@ -88,7 +88,9 @@ def test_parameters_and_tracks_change_the_dynamics() -> None:
     assert len(values) == len(tracks.builtin_names())
 
 
-@pytest.mark.parametrize("name", ["paper", "rollers", "oval", "oval-survey"])
+@pytest.mark.parametrize(
+    "name", ["paper", "rollers", "oval", pytest.param("oval-survey", marks=pytest.mark.slow)]
+)
 def test_simulation_backends_agree_and_match_kernel_steps(name: str) -> None:
     track = tracks.load(name)
     u = np.sin(np.linspace(0, 6, 200)) * 10

@@ -26,6 +26,11 @@ TOTAL = P.m_b + P.m_r
 RNG_SEED = 12
 
 
+#: The normal_rider cases: the Python backend's flight steps, and the track's jet derived (into
+#: an empty cache: 10 s) on first use.
+NORMAL_RIDER = pytest.param("normal_rider", marks=pytest.mark.slow)
+
+
 @pytest.fixture(scope="module")
 def rollers() -> HybridModel:
     return HybridModel(tracks.load("rollers"), P, "native")
@@ -82,7 +87,7 @@ def test_flight_equals_a_lagrangian_derivation_for_a_vertical_rider(rollers: Hyb
     np.testing.assert_array_equal(f[:, [0, 2, 4, 5]], z[:, [1, 3, 5, 6]])
 
 
-@pytest.mark.parametrize("which", ["rollers", "normal_rider"])
+@pytest.mark.parametrize("which", ["rollers", NORMAL_RIDER])
 def test_centre_of_mass_flies_ballistically_and_energy_follows_the_riders_work(
     which: str, request
 ) -> None:
@@ -105,7 +110,7 @@ def test_centre_of_mass_flies_ballistically_and_energy_follows_the_riders_work(
     assert abs(work) > 10.0  # the rider does work here: the balance is not trivially 0 = 0
 
 
-@pytest.mark.parametrize("which", ["rollers", "normal_rider"])
+@pytest.mark.parametrize("which", ["rollers", NORMAL_RIDER])
 def test_lift_off_is_where_the_free_flight_would_rise(which: str, request) -> None:
     """At a ground state the flight's gap'' = -N / ((m_b + m_r) nu_z): the ground lets go exactly
     where N crosses zero, and the gap starts to grow there."""
@@ -169,7 +174,7 @@ def test_energy_is_constant_per_phase_and_drops_at_landing_by_the_impact_law(
     assert landing.energy_change < -100.0
 
 
-@pytest.mark.parametrize("which", ["rollers", "normal_rider"])
+@pytest.mark.parametrize("which", ["rollers", NORMAL_RIDER])
 @pytest.mark.parametrize("e", [0.0, 0.4, 1.0])
 def test_impact_balances_momentum(which: str, e: float, request) -> None:
     """m_b v_b + m_r v_r jumps by the ground's impulse P nu, the rider's own impulse is m_r dv_r,
