@@ -6,9 +6,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from pumptrack.sources import REPO
 
 
+@pytest.mark.slow  # a whole Sphinx build
 def test_api_reference_builds_without_warnings(tmp_path: Path) -> None:
     """``make api``'s build (every warning an error) into a scratch folder, pages complete."""
     run = subprocess.run(

@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 import pumptrack
 from pumptrack.sources import REPO
 
@@ -21,6 +23,7 @@ def test_version_everywhere() -> None:
         assert out.returncode == 0 and out.stdout.strip() == f"pumptrack {pumptrack.__version__}"
 
 
+@pytest.mark.slow  # two new processes
 def test_console_command_dispatches_to_the_modules() -> None:
     script = Path(sys.executable).parent / "pumptrack"
     assert script.is_file(), "pip install -e . installs the pumptrack command"
@@ -30,6 +33,7 @@ def test_console_command_dispatches_to_the_modules() -> None:
     assert listed.stdout == same.stdout
 
 
+@pytest.mark.slow  # two new processes
 def test_unknown_command_is_one_line_and_exit_2() -> None:
     out = _run(sys.executable, "-m", "pumptrack", "fly")
     assert out.returncode == 2 and out.stderr == (

@@ -19,6 +19,7 @@ def test_there_are_examples() -> None:
     }  # fmt: skip
 
 
+@pytest.mark.slow  # each script is a new process that solves (a user's track: derived, built)
 @pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.stem)
 def test_example_runs(script, tmp_path) -> None:
     env_cache = {"PUMPTRACK_CACHE_DIR": str(tmp_path / "cache")} if "track" in script.stem else {}

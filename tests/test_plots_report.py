@@ -144,6 +144,7 @@ def test_summary_settings_round_trip(solved: Path, summary: dict) -> None:
     assert result.x.shape == (summary["settings"]["N"] + 1, 4)
 
 
+@pytest.mark.slow  # a new process draws every figure again
 def test_plots_module_re_renders_identical_figures(solved: Path, tmp_path: Path) -> None:
     copy = tmp_path / "copy"
     shutil.copytree(solved, copy)
@@ -154,6 +155,7 @@ def test_plots_module_re_renders_identical_figures(solved: Path, tmp_path: Path)
         assert (copy / name).read_bytes() == (solved / name).read_bytes(), name
 
 
+@pytest.mark.slow  # a new process writes the report again
 def test_report_module_re_renders_the_same_report(solved: Path, tmp_path: Path) -> None:
     copy = tmp_path / "copy"
     shutil.copytree(solved, copy)

@@ -270,6 +270,7 @@ print(json.dumps(prepare([])))
 """
 
 
+@pytest.mark.slow  # a new process waits on the build lock
 @needs_native
 def test_a_worker_waits_for_the_machine_s_build_then_loads_it(tmp_path: Path) -> None:
     """While one process holds the build lock (as the first worker does while it compiles),

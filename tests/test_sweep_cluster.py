@@ -131,6 +131,7 @@ def _check_folder(sweep_file: Path, out: Path, before: set[str], second: str) ->
 
 
 @needs_native
+@pytest.mark.slow  # a local cluster killed mid-sweep, then the sweep resumed
 def test_local_cluster_killed_and_resumed(sweep_file: Path, tmp_path: Path, capsys) -> None:
     """The first run warm-starts along m_r (the failing point's successor then starts cold)."""
     out = tmp_path / "out"

@@ -78,6 +78,7 @@ def _needs_browser() -> None:
         pytest.skip("; ".join(missing))
 
 
+@pytest.mark.slow  # a headless Chromium plays ride.html
 def test_viewer_in_headless_chromium_plays_without_errors(solved: Path) -> None:
     _needs_browser()
     seen = browser.visit(solved / page.FILE, play_seconds=1.0, size=(960, 640))
@@ -97,7 +98,9 @@ def test_viewer_in_headless_chromium_plays_without_errors(solved: Path) -> None:
     assert rider.sum() > 20  # the rider is drawn
 
 
-@pytest.mark.parametrize("track", ["paper", "rollers", "oval", "oval-survey"])
+@pytest.mark.parametrize(
+    "track", ["paper", "rollers", "oval", pytest.param("oval-survey", marks=pytest.mark.slow)]
+)
 def test_every_track_gets_a_viewer_that_shows_its_run(tmp_path: Path, track: str) -> None:
     out = tmp_path / track
     args = ["--quiet", "--no-figures", "--track", track, "--T", "0.5", "--out", str(out)]
@@ -137,6 +140,7 @@ def test_flat_tracks_are_drawn_with_exaggerated_heights() -> None:
     assert factors["rollers"] > 1.5 * factors["paper"] and factors["rollers"] > 3
 
 
+@pytest.mark.slow  # renders a GIF and an MP4
 def test_animation_is_in_real_time_and_moves(short_run: Path) -> None:
     out = short_run
     assert view_main([str(out), "--gif", "--mp4", "--quiet"]) == 0
