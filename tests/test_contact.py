@@ -15,6 +15,10 @@ from pumptrack.problem import OcpSettings
 from pumptrack.rollout import simulate
 
 TRACKS = ("paper", "rollers", "oval", "oval-survey")
+#: TRACKS, the survey's cases slow (its Fourier fit, on each load, takes seconds on a busy machine)
+TRACKS_QUICK = [
+    n if n != "oval-survey" else pytest.param(n, marks=pytest.mark.slow) for n in TRACKS
+]
 
 
 def _points(track: tracks.Track, n: int = 400, seed: int = 3) -> tuple[np.ndarray, np.ndarray]:
@@ -37,7 +41,7 @@ def test_a_flat_straight_carries_exactly_the_weight() -> None:
     np.testing.assert_allclose(pushing.normal, weight + params.m_r * 10.0, rtol=1e-14)
 
 
-@pytest.mark.parametrize("name", TRACKS)
+@pytest.mark.parametrize("name", TRACKS_QUICK)
 def test_ground_power_is_link_minus_internal_power(name: str) -> None:
     """P_int - P_link = -G . v_b: n(s) is imposed, so the ground pushes along the path."""
     track = tracks.load(name)
@@ -50,9 +54,7 @@ def test_ground_power_is_link_minus_internal_power(name: str) -> None:
         assert np.max(np.abs(a - b)) <= 1e-10 * np.max(np.abs(b))
 
 
-@pytest.mark.parametrize(
-    "name", ["paper", "rollers", "oval", pytest.param("oval-survey", marks=pytest.mark.slow)]
-)
+@pytest.mark.parametrize("name", TRACKS_QUICK)
 def test_link_power_is_the_rate_of_change_of_energy(name: str) -> None:
     """d(K + U)/dt along the flow (central differences) equals P_link at random states."""
     track = tracks.load(name)

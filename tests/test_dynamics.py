@@ -26,7 +26,9 @@ def test_shapes_follow_the_batch() -> None:
     assert dynamics.s_ddot(X, 5.0).shape == ()
 
 
-@pytest.mark.parametrize("name", ["paper", "rollers", "oval", "oval-survey"])
+@pytest.mark.parametrize(
+    "name", ["paper", "rollers", "oval", pytest.param("oval-survey", marks=pytest.mark.slow)]
+)
 def test_rhs_rows_are_the_state_rates(name: str) -> None:
     track = tracks.load(name)
     f = dynamics.rhs(X, 5.0, track=track)

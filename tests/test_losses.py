@@ -44,7 +44,9 @@ def test_a_flat_straight_decelerates_as_rolling_and_drag_say() -> None:
     assert want[2] > 0
 
 
-@pytest.mark.parametrize("name", ["paper", "oval", "oval-survey"])
+@pytest.mark.parametrize(
+    "name", ["paper", "oval", pytest.param("oval-survey", marks=pytest.mark.slow)]
+)
 def test_lossy_kernels_at_zero_loss_are_the_lossless_ones(name: str) -> None:
     track = tracks.load(name)
     z = _points(track)
@@ -86,7 +88,9 @@ def test_lossy_derivatives_match_finite_differences(name: str) -> None:
     np.testing.assert_allclose(grad_from_jac, h[:, 1 : 1 + layout.N_Z], rtol=1e-12, atol=1e-12)
 
 
-@pytest.mark.parametrize("name", ["paper", "oval", "oval-survey"])
+@pytest.mark.parametrize(
+    "name", ["paper", "oval", pytest.param("oval-survey", marks=pytest.mark.slow)]
+)
 def test_native_and_python_agree_with_losses(name: str) -> None:
     track = tracks.load(name)
     z = _points(track)

@@ -233,7 +233,9 @@ def test_track_parameters_override_and_are_validated() -> None:
         tracks.load("rollers", {"A": float("nan")})
 
 
-@pytest.mark.parametrize("name", [*CLOSED_FORM, "oval-survey"])
+@pytest.mark.parametrize(
+    "name", [*CLOSED_FORM, pytest.param("oval-survey", marks=pytest.mark.slow)]
+)
 def test_native_and_python_jets_agree(name: str) -> None:
     track = tracks.load(name)
     s = np.linspace(-1.0, track.extent + 1.0, 2000)
@@ -244,7 +246,9 @@ def test_native_and_python_jets_agree(name: str) -> None:
     np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1.0, rtol=0, atol=1e-14)
 
 
-@pytest.mark.parametrize("name", [*CLOSED_FORM, "oval-survey"])
+@pytest.mark.parametrize(
+    "name", [*CLOSED_FORM, pytest.param("oval-survey", marks=pytest.mark.slow)]
+)
 def test_jet_derivatives_match_finite_differences(name: str) -> None:
     """Each order of the jet is the derivative in s of the one before (central differences)."""
     track = tracks.load(name)
