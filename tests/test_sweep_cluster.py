@@ -131,7 +131,6 @@ def _check_folder(sweep_file: Path, out: Path, before: set[str], second: str) ->
 
 
 @needs_native
-@pytest.mark.slow  # a local cluster killed mid-sweep, then the sweep resumed
 def test_local_cluster_killed_and_resumed(sweep_file: Path, tmp_path: Path, capsys) -> None:
     """The first run warm-starts along m_r (the failing point's successor then starts cold)."""
     out = tmp_path / "out"
@@ -176,6 +175,7 @@ def running_cluster(tmp_path: Path) -> Iterator[str]:
             proc.wait()
 
 
+@pytest.mark.slow  # a scheduler and two workers as processes; the local cluster's test is quick
 @needs_native
 def test_running_cluster_worker_and_client_killed(
     sweep_file: Path, tmp_path: Path, running_cluster: str, capsys
