@@ -175,6 +175,7 @@ def running_cluster(tmp_path: Path) -> Iterator[str]:
             proc.wait()
 
 
+@pytest.mark.slow  # a scheduler and two workers as processes; the local cluster's test is quick
 @needs_native
 def test_running_cluster_worker_and_client_killed(
     sweep_file: Path, tmp_path: Path, running_cluster: str, capsys
