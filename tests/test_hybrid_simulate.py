@@ -231,3 +231,18 @@ def test_jumps_need_a_line_that_runs_forward(tmp_path, capsys) -> None:
     assert simulate_cli.main(["--track", str(path), "--jumps", "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert "does not run forward in x" in err and err.count("\n") == 1
+
+
+def test_the_ride_figure_marks_the_flight(tmp_path) -> None:
+    """simulate's ride figure (pumptrack.ride_figures) is drawn in-process for a run with a
+    flight: PNG and SVG, and the SVG names the lift-off and the landing."""
+    out = tmp_path / "ride"
+    code = simulate_cli.main(
+        ["--scenario", "roller-benchmark", "--jumps", "--quiet", "--out", str(out)]
+    )
+    assert code == 0
+    pngs = sorted(p.name for p in out.glob("*.png"))
+    svgs = sorted(out.glob("*.svg"))
+    assert pngs and svgs and all((out / n).stat().st_size > 10_000 for n in pngs)
+    text = svgs[0].read_text(encoding="utf-8").lower()
+    assert "lift-off" in text and "landing" in text  # absent from a ride without jumps
