@@ -13,16 +13,15 @@ step, with the step's u at both ends).
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from pumptrack import dynamics, layout, trajectory_table
+from pumptrack import dynamics, layout, result_files
 from pumptrack.event_rollout import FLIGHT, GROUND, LANDING, HybridRun, HybridSettings
 from pumptrack.hybrid_model import HybridModel
-from pumptrack.trajectory_table import Column
+from pumptrack.result_files import Column
 
 
 @dataclass(frozen=True)
@@ -117,7 +116,7 @@ def write_trajectory(path: Path, model: HybridModel, run: HybridRun, tab: RunTab
               tab.rider[:, 2], tab.speed, tab.normal, tab.power, tab.kinetic, tab.potential,
               tab.energy)  # fmt: skip
     units = column_units(model)
-    trajectory_table.write(
+    result_files.write_trajectory(
         path, [Column(n, unit, v) for (n, unit), v in zip(units.items(), values, strict=True)]
     )
 
@@ -185,7 +184,3 @@ def summarize(
         **extra,
     }
 
-
-def write_summary(path: Path, summary: dict) -> None:
-    """summary.json (NaN refused, so that the file stays valid JSON)."""
-    path.write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n", encoding="utf-8")

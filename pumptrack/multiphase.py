@@ -32,12 +32,15 @@ from pumptrack import layout, path_constraints
 from pumptrack.arrays import FloatArray
 from pumptrack.event_rollout import FLIGHT, GROUND
 from pumptrack.limits import PathLimits
-from pumptrack.nlp import Progress, nlpsol_options
+from pumptrack.nlp import Progress, call_solver, nlpsol_options
 from pumptrack.phase_functions import PhaseFunctions
 from pumptrack.problem import MIN_STEP, OcpSettings
+from pumptrack.shooting import DEFECT, END, PATH
 
-#: The kinds of constraint rows (PATH: the settings' other limits, grip and power).
-DEFECT, GROUND_N, FLIGHT_GAP, JUNCTION, LIFT_OFF_N, PATH = range(6)
+#: The kinds of constraint rows: the transcription's continuity defects and path limits
+#: (pumptrack.shooting: PATH here are the settings' limits but the ground's floor on N), then
+#: the phases' own.
+GROUND_N, FLIGHT_GAP, JUNCTION, LIFT_OFF_N = range(END + 1, END + 5)
 #: Fewest shooting intervals of a phase.
 MIN_PHASE_INTERVALS = 8
 GROUND_IN_FLIGHT = list(layout.GROUND_IN_FLIGHT)
@@ -268,12 +271,8 @@ class JumpResult:
 def solve(nlp: JumpNlp, guess: list[PhaseValues]) -> JumpResult:
     """Solve from ``guess`` (clipped into the bounds)."""
     w0 = np.clip(pack(guess), nlp.lbw, nlp.ubw)
-    if nlp.callback is not None:
-        nlp.callback.restart()
-    start = time.perf_counter()
-    sol = nlp.solver(x0=w0, lbx=nlp.lbw, ubx=nlp.ubw, lbg=nlp.lbg, ubg=nlp.ubg)
-    seconds = time.perf_counter() - start
-    stats = nlp.solver.stats()
+    bounds = (nlp.lbw, nlp.ubw, nlp.lbg, nlp.ubg)
+    sol, stats, seconds = call_solver(nlp.solver, nlp.callback, w0, bounds)
     g = np.asarray(sol["g"]).ravel()
     kinds = nlp.row_kinds
     equal = (kinds == DEFECT) | (kinds == JUNCTION)

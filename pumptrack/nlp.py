@@ -353,6 +353,23 @@ def solve(
     return solve_from(nlp or build_nlp(settings, backend, progress), guess)
 
 
+def call_solver(
+    solver: ca.Function,
+    callback: Progress | None,
+    w0: FloatArray,
+    bounds: tuple[FloatArray, FloatArray, FloatArray, FloatArray],
+    duals: dict | None = None,
+) -> tuple[dict, dict, float]:
+    """One call of an nlpsol from w0 within (lbx, ubx, lbg, ubg), the progress restarted: its
+    solution, its statistics and the wall time [s] (any NLP of the transcription)."""
+    if callback is not None:
+        callback.restart()
+    lbx, ubx, lbg, ubg = bounds
+    start = time.perf_counter()
+    sol = solver(x0=w0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **(duals or {}))
+    return sol, solver.stats(), time.perf_counter() - start
+
+
 def solve_from(nlp: Nlp, guess: Guess) -> OcpResult:
     """One call of the NLP's solver from the guess."""
     settings = nlp.settings
@@ -368,12 +385,7 @@ def solve_from(nlp: Nlp, guess: Guess) -> OcpResult:
                 "without them"
             )
         duals = {"lam_x0": guess.lam_x, "lam_g0": guess.lam_g}
-    if nlp.callback is not None:
-        nlp.callback.restart()
-    start = time.perf_counter()
-    sol = nlp.solver(x0=w0, lbx=lbx, ubx=ubx, lbg=lbg, ubg=ubg, **duals)
-    seconds = time.perf_counter() - start
-    stats = nlp.solver.stats()
+    sol, stats, seconds = call_solver(nlp.solver, nlp.callback, w0, (lbx, ubx, lbg, ubg), duals)
     x, u, T = nlp.unpack(np.asarray(sol["x"]))
     aux = nlp.stages.unpack_stages(np.asarray(sol["x"]))[1] if nlp.stages.n_a else None
     g = np.asarray(sol["g"]).ravel()

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pumptrack import derived, tracks, trajectory_table
+from pumptrack import derived, result_files, tracks
 from pumptrack.arrays import FloatArray
 from pumptrack.derived import Derived
 from pumptrack.evaluation import Evaluation
@@ -27,10 +27,10 @@ from pumptrack.nlp import OcpResult
 from pumptrack.params import Params
 from pumptrack.passive import PassiveRun, lap_time_reduction_percent, reduction_note
 from pumptrack.problem import FREE_TIME, OcpSettings
+from pumptrack.result_files import Column
 from pumptrack.scenario import Scenario
 from pumptrack.tracks import Track
 from pumptrack.trajectory import LAP_TOL, Trajectory, lap_times, resample, time_to_reach
-from pumptrack.trajectory_table import Column
 
 #: trajectory.csv's columns after the state, input and speed: the contact forces [N], the grip
 #: [-] and the rider's powers [W] (pumptrack.derived), evaluated with the input held from there.
@@ -147,14 +147,10 @@ def write_trajectory(path: Path, result: OcpResult, optimum: Derived) -> None:
     values = (result.t, *result.x.T, np.append(result.u, np.nan), optimum.kin.speed, c.normal,
               c.along, c.lateral, c.grip, c.power_link, c.power_internal)  # fmt: skip
     units = column_units(result.settings.track)
-    trajectory_table.write(
+    result_files.write_trajectory(
         path, [Column(n, unit, v) for (n, unit), v in zip(units.items(), values, strict=True)]
     )
 
-
-def write_summary(path: Path, summary: dict) -> None:
-    """summary.json, with NaN/inf refused so that the file stays valid JSON."""
-    path.write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n", encoding="utf-8")
 
 
 def read_trajectory(path: Path) -> tuple[FloatArray, FloatArray, FloatArray]:

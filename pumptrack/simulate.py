@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from pumptrack import __version__, hybrid_output, input_schedule, provenance, tracks
+from pumptrack import __version__, hybrid_output, input_schedule, provenance, result_files, tracks
 from pumptrack.cli_common import (
     InputError,
     OneLineParser,
@@ -136,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
                                              module="pumptrack.simulate")}  # fmt: skip
     summary = hybrid_output.summarize(model, run, tab, settings, extra)
     hybrid_output.write_trajectory(args.out / "trajectory.csv", model, run, tab)
-    hybrid_output.write_summary(args.out / "summary.json", summary)
+    result_files.write_summary(args.out / "summary.json", summary)
     written = ["trajectory.csv", "summary.json"]
     if args.figures:
         # lazy: matplotlib (0.5 s to import), only for a run with figures

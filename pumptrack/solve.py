@@ -21,6 +21,7 @@ from pumptrack import (
     __version__,
     parallel,
     provenance,
+    result_files,
     results,
     steady_summary,
     tracks,
@@ -201,7 +202,7 @@ def run(opts: dict, settings: OcpSettings) -> int:
     summary["provenance"] = provenance.record(settings.track.spec.digest, opts.get("argv"))
     results.write_trajectory(out / "trajectory.csv", result, evaluation.optimum)
     results.write_warm_start(out / results.WARM_START_FILE, result)
-    results.write_summary(out / "summary.json", summary)
+    result_files.write_summary(out / "summary.json", summary)
     written = ["trajectory.csv", "summary.json", results.WARM_START_FILE]
     if result.success:
         written += _views(out, opts, result, evaluation, say)

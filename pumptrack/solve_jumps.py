@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pumptrack import hybrid_output, ocp, provenance
+from pumptrack import hybrid_output, ocp, provenance, result_files
 from pumptrack.cli_common import InputError
 from pumptrack.event_rollout import H_DEFAULT, HybridRun, HybridSettings
 from pumptrack.hybrid_model import HybridModel, flight_unsupported
@@ -208,7 +208,7 @@ def run(opts: dict, settings: OcpSettings) -> int:
     hybrid_output.write_trajectory(
         out / "trajectory.csv", model, sol.run, hybrid_output.table(model, sol.run)
     )
-    hybrid_output.write_summary(out / "summary.json", summary)
+    result_files.write_summary(out / "summary.json", summary)
     written = ["trajectory.csv", "summary.json"]
     written += _viewer(out, model, sol)
     if opts["figures"]:

@@ -1,12 +1,14 @@
-"""The one writer of trajectory.csv, for smooth and hybrid runs alike: named columns with their
-units, numbers written to round-trip (``repr``), a missing value (NaN: the input on the last
-row, N in flight) as an empty cell. summary.json's ``trajectory_columns`` is :func:`units` of the
-same columns, so the header and the units never disagree.
+"""The files every run writes, smooth or hybrid alike: trajectory.csv (named columns with their
+units, numbers written to round-trip with ``repr``, a missing value, NaN: the input on the last
+row, N in flight, as an empty cell) and summary.json (NaN and inf refused, so that it stays valid
+JSON). summary.json's ``trajectory_columns`` is :func:`units` of the same columns, so the header
+and the units never disagree.
 """
 
 from __future__ import annotations
 
 import csv
+import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -35,7 +37,12 @@ def units(columns: list[Column]) -> dict[str, str]:
     return {c.name: c.unit for c in columns}
 
 
-def write(path: Path, columns: list[Column]) -> None:
+def write_summary(path: Path, summary: dict) -> None:
+    """summary.json, indented, with NaN/inf refused."""
+    path.write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n", encoding="utf-8")
+
+
+def write_trajectory(path: Path, columns: list[Column]) -> None:
     """The columns as a CSV file with a header row."""
     rows = {len(c.values) for c in columns}
     if len(rows) != 1:
