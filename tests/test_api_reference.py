@@ -57,6 +57,7 @@ def test_every_module_has_its_api_page() -> None:
             ".__init__"
         )
         for p in package.rglob("*.py")
+        if p.parent != package / "generated"  # emitted code, loaded by path, not modules
     }
     skipped = {"pumptrack.__main__", "pumptrack.data"}  # the entry point; a data folder
     assert sorted(modules - documented - skipped) == []

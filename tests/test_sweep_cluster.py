@@ -42,18 +42,18 @@ FAULT_PRELOAD = f"""
 import time
 from pumptrack.sweep import task
 
-_solve = task.solve
+_solve = task.solve_problem
 
 
-def _faulty(settings, **kwargs):
+def _faulty(settings, *args, **kwargs):
     time.sleep({DELAY})
     if settings.params.m_r == {FAILING_M_R}:
         raise RuntimeError("injected failure")
-    return _solve(settings, **kwargs)
+    return _solve(settings, *args, **kwargs)
 
 
 def dask_setup(worker):
-    task.solve = _faulty
+    task.solve_problem = _faulty
 """
 SWEEP = f"""
 [base]
