@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Mapping
-from pathlib import Path
 from typing import Any, NoReturn
 
 from pumptrack import loss_presets, options
@@ -63,44 +62,8 @@ def add_options(
     facts: Mapping[str, Any] | None = None,
     defaults: bool = True,
 ) -> None:
-    """Every option of the table (:data:`OPTIONS`) that ``command`` takes, on ``parser``, in the
-    table's order and in the command's groups (:data:`pumptrack.options.GROUPS`). ``facts``
-    fill the ``{name}`` fields of the help texts; ``defaults``: the table's defaults as the
-    parser's (False: every default None, for a command that merges a config file after)."""
-    holders: dict[str, Any] = {}
-    for key, group in options.GROUPS.get(command, {}).items():
-        holder: Any = parser.add_argument_group(group.title) if group.title else parser
-        holders[key] = holder.add_mutually_exclusive_group() if group.exclusive else holder
-    for option in OPTIONS:
-        if command in option.commands:
-            opt = option.of(command)
-            holder = holders.get(opt.group or "", parser)
-            holder.add_argument(f"--{opt.name}", **_argument(opt, facts or {}, defaults))
-
-
-def _argument(opt: options.Option, facts: Mapping[str, Any], defaults: bool) -> dict[str, Any]:
-    """argparse's keywords for one option."""
-    kw: dict[str, Any] = {"dest": opt.key, "help": opt.help.format_map(facts)}
-    if opt.kind == options.FLAG:
-        kw["action"] = "store_false" if opt.default else "store_true"
-    elif opt.kind == options.TABLE:
-        kw["action"] = "append"
-    else:
-        kw["type"] = {options.NUMBER: float, options.NUMBERS: float, options.WHOLE: int,
-                      options.PATH: Path}.get(opt.kind)  # fmt: skip
-    if opt.kind == options.NUMBERS:
-        kw["nargs"] = opt.count or "+"
-    if opt.kind == options.CHOICE:
-        kw["choices"] = opt.choices
-    if opt.bare is not None:
-        kw |= {"nargs": "?", "const": opt.bare}
-    if opt.metavar is not None:
-        kw["metavar"] = opt.metavar
-    if opt.required:
-        kw["required"] = True
-    else:
-        kw["default"] = opt.default if defaults else None
-    return {k: v for k, v in kw.items() if v is not None or k == "default"}
+    """:func:`pumptrack.options.add_options` with the choices bound (:data:`OPTIONS`)."""
+    options.add_options(parser, command, facts, defaults, OPTIONS)
 
 
 def model_params(opts: Mapping[str, Any], base: Params | None = None) -> Params:

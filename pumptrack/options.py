@@ -27,15 +27,22 @@ config schema with its checks and plausibility warnings (:mod:`pumptrack.cli_com
 
 from __future__ import annotations
 
+import argparse
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Any
 
 from pumptrack.layout import PARAM_NAMES
 from pumptrack.loss_presets import PRESETS
 
-#: The commands (and files) that take options.
+#: The commands (and files) that take options: solve, simulate, a config file, a sweep file's
+#: [base] and axes; the sweep's run and plot command lines, the viewer, the figures' and the
+#: report's redrawing.
 SOLVE, SIMULATE, CONFIG, SWEEP = "solve", "simulate", "config", "sweep"
+SWEEP_RUN, SWEEP_PLOT, VIEW, PLOTS, REPORT = "sweep run", "sweep plot", "view", "plots", "report"
+#: A results folder's commands.
+FOLDER = (VIEW, PLOTS, REPORT)
 #: The kinds of value.
 NUMBER, WHOLE, NUMBERS, TEXT, PATH = "number", "whole number", "numbers", "text", "path"
 CHOICE, FLAG, TABLE = "choice", "flag", "table"
@@ -99,6 +106,8 @@ class Option:
     group: str | None = None
     required: bool = False
     key: str = ""
+    #: an argument without a dash (``SWEEP.toml``, a results folder), named by its key
+    positional: bool = False
     #: the OcpSettings field it sets (None: not a setting of the problem)
     setting: str | None = None
     plausible: Range | None = None
@@ -462,10 +471,25 @@ ALL: tuple[Option, ...] = (
         "out",
         PATH,
         "output folder (default: results)",
-        RUN,
+        (*RUN, SWEEP_RUN, SWEEP_PLOT),
         default="results",
         group="run",
-        per_command={SIMULATE: {"help": "output folder", "required": True}},
+        per_command={
+            SIMULATE: {"help": "output folder", "required": True},
+            SWEEP_RUN: {
+                "help": "output folder: results.parquet, sweep.json, points/; a restart with "
+                "the same folder runs only the missing points",
+                "required": True,
+                "metavar": "DIR",
+                "default": None,
+            },
+            SWEEP_PLOT: {
+                "kind": TEXT,
+                "help": "file name without extension (default: DIR/plot_Y_by_X[_HUE])",
+                "metavar": "STEM",
+                "default": None,
+            },
+        },
     ),
     Option(
         "warm-start",
@@ -473,17 +497,30 @@ ALL: tuple[Option, ...] = (
         "initial guess from a previous trajectory.csv or results folder; with its "
         "warm_start.json of the same problem, IPOPT restarts from its point and multipliers "
         "(default: the passive roll-out)",
+        (*PROBLEM, SWEEP_RUN),
         metavar="FILE",
         group="run",
+        per_command={
+            SWEEP_RUN: {
+                "kind": TEXT,
+                "help": "start each point from its finished neighbour's solution along this "
+                "[grid] axis (not T or h)",
+                "metavar": "AXIS",
+            }
+        },
     ),
     Option(
         "quiet",
         FLAG,
         "no per-iteration progress",
-        RUN,
+        (*RUN, SWEEP_RUN, VIEW),
         default=False,
         group="run",
-        per_command={SIMULATE: {"help": "no event lines while running"}},
+        per_command={
+            SIMULATE: {"help": "no event lines while running"},
+            SWEEP_RUN: {"help": "no progress bar"},
+            VIEW: {"help": "no progress lines"},
+        },
     ),
     Option(
         "no-figures",
@@ -495,13 +532,81 @@ ALL: tuple[Option, ...] = (
         group="run",
         per_command={SIMULATE: {"help": "skip the figure"}},
     ),
-    Option("svg", FLAG, "also write every figure as SVG", default=False, group="run"),
+    Option(
+        "svg", FLAG, "also write every figure as SVG", (*PROBLEM, PLOTS), default=False,
+        group="run",
+    ),
     Option(
         "animate",
         CHOICE,
         "also write the run in real time as ride.mp4 (default) or ride.gif",
         bare="mp4",
         group="run",
+    ),
+    # a sweep's run and plot, a results folder's commands
+    Option(
+        "sweep",
+        PATH,
+        "[base] settings (as solve --config), [grid] and/or [sample]",
+        (SWEEP_RUN,),
+        metavar="SWEEP.toml",
+        positional=True,
+    ),
+    Option(
+        "scheduler",
+        TEXT,
+        "a running Dask scheduler, e.g. tcp://127.0.0.1:8786 (default: a local cluster of "
+        "worker processes, one thread each)",
+        (SWEEP_RUN,),
+        metavar="ADDRESS",
+    ),
+    Option(
+        "workers",
+        WHOLE,
+        "local cluster: worker processes (default: one per core); with --scheduler: wait for "
+        "N workers (default 1)",
+        (SWEEP_RUN,),
+        metavar="N",
+    ),
+    Option(
+        "keep-trajectories",
+        FLAG,
+        "write each point's trajectory.csv to DIR/trajectories/<id>.csv",
+        (SWEEP_RUN,),
+        default=False,
+    ),
+    Option("dir", PATH, "a sweep's output folder", (SWEEP_PLOT,), metavar="DIR", positional=True),
+    Option("x", TEXT, "a varied setting", (SWEEP_PLOT,), metavar="SETTING", required=True),
+    Option(
+        "y",
+        TEXT,
+        "a number column of results.parquet, e.g. lap_time_reduction_percent",
+        (SWEEP_PLOT,),
+        metavar="QUANTITY",
+        required=True,
+    ),
+    Option(
+        "hue", TEXT, "one line (or heat-map row) per value", (SWEEP_PLOT,), metavar="SETTING"
+    ),
+    Option(
+        "kind", CHOICE, "default: line", (SWEEP_PLOT,), choices=("line", "heatmap"),
+        default="line",
+    ),
+    Option(
+        "where",
+        TABLE,
+        "keep only the points with this value (repeatable)",
+        (SWEEP_PLOT,),
+        metavar="SETTING=VALUE",
+        default=[],
+    ),
+    Option(
+        "results",
+        PATH,
+        "folder with trajectory.csv and summary.json",
+        FOLDER,
+        positional=True,
+        per_command={REPORT: {"help": "folder with summary.json (and the figures)"}},
     ),
 )
 
@@ -517,3 +622,56 @@ def bind(**choices: Sequence[str]) -> tuple[Option, ...]:
     if set(choices) != empty:
         raise ValueError(f"bind the choices of exactly {sorted(empty)}, not {sorted(choices)}")
     return tuple(replace(o, choices=tuple(choices[o.key])) if o.key in empty else o for o in ALL)
+
+
+def add_options(
+    parser: argparse.ArgumentParser,
+    command: str,
+    facts: Mapping[str, Any] | None = None,
+    defaults: bool = True,
+    table: tuple[Option, ...] = ALL,
+) -> None:
+    """Every option of the table (default :data:`ALL`; the commands' with the choices bound,
+    :data:`pumptrack.cli_common.OPTIONS`) that ``command`` takes, on ``parser``, in the table's
+    order and in the command's groups (:data:`GROUPS`). ``facts`` fill the ``{name}`` fields of
+    the help texts; ``defaults``: the table's defaults as the parser's (False: every default
+    None, for a command that merges a config file after)."""
+    holders: dict[str, Any] = {}
+    for key, group in GROUPS.get(command, {}).items():
+        holder: Any = parser.add_argument_group(group.title) if group.title else parser
+        holders[key] = holder.add_mutually_exclusive_group() if group.exclusive else holder
+    for option in table:
+        if command in option.commands:
+            opt = option.of(command)
+            holder = holders.get(opt.group or "", parser)
+            kw = _argument(opt, facts or {}, defaults)
+            if opt.positional:  # named by its key, always given
+                kw = {k: v for k, v in kw.items() if k not in ("dest", "default", "required")}
+                holder.add_argument(opt.key, **kw)
+            else:
+                holder.add_argument(f"--{opt.name}", **kw)
+
+
+def _argument(opt: Option, facts: Mapping[str, Any], defaults: bool) -> dict[str, Any]:
+    """argparse's keywords for one option."""
+    kw: dict[str, Any] = {"dest": opt.key, "help": opt.help.format_map(facts)}
+    if opt.kind == FLAG:
+        kw["action"] = "store_false" if opt.default else "store_true"
+    elif opt.kind == TABLE:
+        kw["action"] = "append"
+    else:
+        kw["type"] = {NUMBER: float, NUMBERS: float, WHOLE: int,
+                      PATH: Path}.get(opt.kind)  # fmt: skip
+    if opt.kind == NUMBERS:
+        kw["nargs"] = opt.count or "+"
+    if opt.kind == CHOICE:
+        kw["choices"] = opt.choices
+    if opt.bare is not None:
+        kw |= {"nargs": "?", "const": opt.bare}
+    if opt.metavar is not None:
+        kw["metavar"] = opt.metavar
+    if opt.required:
+        kw["required"] = True
+    else:
+        kw["default"] = opt.default if defaults else None
+    return {k: v for k, v in kw.items() if v is not None or k == "default"}

@@ -1,28 +1,34 @@
-"""``python -m pumptrack.plots RESULTS_DIR [--svg]``: redraw the figures of a results folder
-from its trajectory.csv and summary.json without solving again (the passive runs are
-re-simulated from the recorded settings); the figures are :mod:`pumptrack.figures`'.
+"""Redraw the figures of a results folder from its trajectory.csv and summary.json.
+
+``python -m pumptrack.plots RESULTS_DIR [--svg]`` does it without solving again (the passive
+runs are re-simulated from the recorded settings); the figures are :mod:`pumptrack.figures`'.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 
 from pumptrack import parallel, passive, results
+from pumptrack.cli_common import add_options
 from pumptrack.evaluation import evaluate_solution
 from pumptrack.figures import announcement, figures_for, write_all
+from pumptrack.options import PLOTS
 from pumptrack.scenarios.registry import for_track
+
+
+def parser() -> argparse.ArgumentParser:
+    """The command line (its options from :mod:`pumptrack.options`)."""
+    p = argparse.ArgumentParser(
+        prog="python -m pumptrack.plots", description=__doc__.split("\n")[0]
+    )
+    add_options(p, PLOTS)
+    return p
 
 
 def main(argv: list[str] | None = None) -> int:
     """Redraw the figures of a results folder; 0 on success, 2 if the folder is unusable."""
-    p = argparse.ArgumentParser(
-        prog="python -m pumptrack.plots", description=__doc__.split("\n")[0]
-    )
-    p.add_argument("results", type=Path, help="folder with trajectory.csv and summary.json")
-    p.add_argument("--svg", action="store_true", help="also write every figure as SVG")
-    args = p.parse_args(argv)
+    args = parser().parse_args(argv)
     folder = args.results
     try:
         result = results.load_result(folder)

@@ -12,14 +12,28 @@ from pathlib import Path
 
 import pytest
 
-from pumptrack import config, options, solve
+from pumptrack import config, options, plots, report, solve
 from pumptrack import simulate as simulate_cli
 from pumptrack.cli_common import OPTIONS
 from pumptrack.problem import HESSIAN_MODES, OBJECTIVES, SOLVERS, OcpSettings
 from pumptrack.sources import REPO
+from pumptrack.sweep import __main__ as sweep_main
+from pumptrack.sweep import plot as sweep_plot
+from pumptrack.view import __main__ as view_main
 from pumptrack.view.animation import FORMATS
 
-PARSERS = {options.SOLVE: solve.parser, options.SIMULATE: simulate_cli.parser}
+PARSERS = {
+    options.SOLVE: solve.parser,
+    options.SIMULATE: simulate_cli.parser,
+    options.SWEEP_RUN: sweep_main.parser,
+    options.SWEEP_PLOT: sweep_plot.parser,
+    options.VIEW: view_main.parser,
+    options.PLOTS: plots.parser,
+    options.REPORT: report.parser,
+}
+#: Options a parser has beside the table's: the viewer's flag per animation format, whose one
+#: home is pumptrack.view.animation.FORMATS.
+OWN = {options.VIEW: [f"--{fmt}" for fmt in FORMATS]}
 
 
 def _taken(command: str) -> list[options.Option]:
@@ -36,9 +50,11 @@ def _actions(p: argparse.ArgumentParser) -> list[argparse.Action]:
 def test_a_parser_takes_exactly_the_tables_options(command: str) -> None:
     """Every option of the parser is the table's, and every option of the table for the command
     is the parser's, with its key, help, choices and arity from the table."""
-    actions = _actions(PARSERS[command]())
+    own = OWN.get(command, [])
+    actions = [a for a in _actions(PARSERS[command]()) if not set(a.option_strings) & set(own)]
     table = _taken(command)
-    assert [a.option_strings for a in actions] == [[f"--{o.name}"] for o in table]
+    expected = [[] if o.positional else [f"--{o.name}"] for o in table]
+    assert [a.option_strings for a in actions] == expected
     for action, opt in zip(actions, table, strict=True):
         assert action.dest == opt.key
         if "{" not in opt.help:  # the others are filled from the command's facts
@@ -47,7 +63,7 @@ def test_a_parser_takes_exactly_the_tables_options(command: str) -> None:
             assert tuple(action.choices or ()) == opt.choices
         if opt.kind == options.NUMBERS:
             assert action.nargs == (opt.count or "+")
-        assert action.required == opt.required
+        assert action.required == (opt.required or opt.positional)
 
 
 def test_help_fields_are_filled() -> None:
@@ -90,7 +106,8 @@ def test_unknown_config_key_is_one_line(tmp_path: Path, capsys) -> None:
 
 
 #: The application modules that once declared options of their own.
-DECLARING = ("solve.py", "simulate.py", "cli_common.py", "config.py")
+DECLARING = ("solve.py", "simulate.py", "cli_common.py", "config.py", "sweep/__main__.py",
+             "sweep/plot.py", "plots.py", "report.py", "view/__main__.py")  # fmt: skip
 
 
 def _elements(node: ast.AST) -> list[ast.expr]:
@@ -113,7 +130,7 @@ def test_no_option_is_declared_outside_the_table(module: str) -> None:
         and node.args
         and isinstance(node.args[0], ast.Constant)
     ]
-    assert set(declared) <= {"--version"}
+    assert set(declared) <= {"--version"}  # view's per-format flags are f-strings, not literals
     # a literal of four option keys or more (the old SETTING_KEYS, SCHEMA, solve's defaults)
     literal_tables = [
         node.lineno

@@ -13,10 +13,11 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
 from typing import TYPE_CHECKING
 
 from pumptrack import __version__
+from pumptrack.cli_common import add_options
+from pumptrack.options import SWEEP_RUN
 from pumptrack.sweep.cli import Parser
 from pumptrack.sweep.spec import SweepError
 
@@ -34,23 +35,7 @@ def parser() -> argparse.ArgumentParser:
         description="Solve the OCP for every point of a sweep file on a Dask cluster "
         "('plot DIR ...' draws a finished sweep; 'plot --help').",
     )
-    p.add_argument("sweep", type=Path, metavar="SWEEP.toml",
-                   help="[base] settings (as solve --config), [grid] and/or [sample]")  # fmt: skip
-    p.add_argument("--out", type=Path, required=True, metavar="DIR",
-                   help="output folder: results.parquet, sweep.json, points/; a restart with "
-                   "the same folder runs only the missing points")  # fmt: skip
-    p.add_argument("--scheduler", metavar="ADDRESS",
-                   help="a running Dask scheduler, e.g. tcp://127.0.0.1:8786 (default: a local "
-                   "cluster of worker processes, one thread each)")  # fmt: skip
-    p.add_argument("--workers", type=int, metavar="N",
-                   help="local cluster: worker processes (default: one per core); with "
-                   "--scheduler: wait for N workers (default 1)")  # fmt: skip
-    p.add_argument("--keep-trajectories", action="store_true",
-                   help="write each point's trajectory.csv to DIR/trajectories/<id>.csv")
-    p.add_argument("--warm-start", metavar="AXIS",
-                   help="start each point from its finished neighbour's solution along this "
-                   "[grid] axis (not T or h)")  # fmt: skip
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_options(p, SWEEP_RUN)
     p.add_argument("--version", action="version", version=f"pumptrack {__version__}")
     return p
 

@@ -22,12 +22,13 @@ import numpy as np
 import pyarrow.parquet as pq
 from matplotlib.figure import Figure
 
+from pumptrack.cli_common import add_options
 from pumptrack.figure_kit import STYLE
+from pumptrack.options import SWEEP_PLOT
 from pumptrack.sweep.cli import Parser
 from pumptrack.sweep.spec import SweepError
 from pumptrack.sweep.store import RESULTS, SWEEP_JSON
 
-KINDS = ("line", "heatmap")
 #: most heat-map cells that get their value written in
 ANNOTATED_CELLS = 100
 
@@ -39,17 +40,8 @@ def parser() -> argparse.ArgumentParser:
         description="A quantity of a finished sweep over a varied setting: a line per --hue "
         "value, or a heat map over --x and --hue (PNG and SVG into DIR).",
     )
-    p.add_argument("dir", type=Path, metavar="DIR", help="a sweep's output folder")
-    p.add_argument("--x", required=True, metavar="SETTING", help="a varied setting")
-    p.add_argument("--y", required=True, metavar="QUANTITY",
-                   help="a number column of results.parquet, e.g. lap_time_reduction_percent")
-    p.add_argument("--hue", metavar="SETTING", help="one line (or heat-map row) per value")
-    p.add_argument("--kind", choices=KINDS, default="line", help="default: line")
-    p.add_argument("--where", action="append", default=[], metavar="SETTING=VALUE",
-                   help="keep only the points with this value (repeatable)")
-    p.add_argument("--out", metavar="STEM",
-                   help="file name without extension (default: DIR/plot_Y_by_X[_HUE])")
-    return p  # fmt: skip
+    add_options(p, SWEEP_PLOT)
+    return p
 
 
 def _unknown(kind: str, name: str, choices: list[str]) -> SweepError:

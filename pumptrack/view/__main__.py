@@ -12,17 +12,23 @@ import sys
 from pathlib import Path
 
 from pumptrack import derived, results, view
+from pumptrack.options import VIEW, add_options
 from pumptrack.view.animation import FORMATS
+
+
+def parser() -> argparse.ArgumentParser:
+    """The command line: the folder and --quiet from :mod:`pumptrack.options`, a flag per
+    animation format (:data:`pumptrack.view.animation.FORMATS`)."""
+    p = argparse.ArgumentParser(prog="python -m pumptrack.view", description=__doc__.split("\n")[0])
+    add_options(p, VIEW)
+    for fmt in FORMATS:
+        p.add_argument(f"--{fmt}", action="store_true", help=f"also write ride.{fmt} (real time)")
+    return p
 
 
 def main(argv: list[str] | None = None) -> int:
     """Write the viewer (and the animations asked for) of a results folder."""
-    p = argparse.ArgumentParser(prog="python -m pumptrack.view", description=__doc__.split("\n")[0])
-    p.add_argument("results", type=Path, help="folder with trajectory.csv and summary.json")
-    for fmt in FORMATS:
-        p.add_argument(f"--{fmt}", action="store_true", help=f"also write ride.{fmt} (real time)")
-    p.add_argument("--quiet", action="store_true", help="no progress lines")
-    args = p.parse_args(argv)
+    args = parser().parse_args(argv)
     say = None if args.quiet else (lambda line: print(line, flush=True))
     folder: Path = args.results
     try:
