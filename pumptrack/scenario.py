@@ -1,5 +1,6 @@
-"""What a scenario adds to a run's outputs, as a protocol the core calls without naming any
-scenario: an entry in summary.json, the terminal table's rows, figures and report sections.
+"""What a scenario poses and what it adds to a run's outputs, as a protocol the core calls without
+naming any scenario: the options it sets (a published problem's settings, ``--scenario NAME``),
+an entry in summary.json, the terminal table's rows, figures and report sections.
 
 A scenario (the paper's, :mod:`pumptrack.scenarios`) subclasses :class:`Scenario` and
 overrides what it adds; every default adds nothing. The command line finds the scenarios that
@@ -25,6 +26,16 @@ class Scenario:
     name: str = ""
     #: when the states figure measures the speed gain (None: at the end of the run) [s]
     compare_time: float | None = None
+    def options(self, command: str) -> dict[str, Any]:
+        """The option values (keys of :data:`pumptrack.options.ALL`) the scenario sets for a
+        command (``pumptrack.options.SOLVE``, ``SIMULATE``) run as ``--scenario NAME``; the
+        command line wins over them."""
+        return {}
+
+    def record(self) -> dict | None:
+        """What the scenario sets, as summary.json records it; None: nothing."""
+        return None
+
     def applies(self, track: Track) -> bool:
         """Whether the scenario's outputs join a run on this track."""
         return False

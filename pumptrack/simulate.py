@@ -51,26 +51,26 @@ def parser() -> argparse.ArgumentParser:
 def _resolve(args: argparse.Namespace) -> tuple[HybridModel, np.ndarray, HybridSettings, dict]:
     """Model, start, settings and the scenario's record from the arguments; InputError if bad."""
     scenario = SCENARIOS[args.scenario] if args.scenario else None
-    track_name = args.track or (scenario.TRACK if scenario else tracks.DEFAULT_TRACK)
+    # the scenario's values, then the command line's
+    given = {**(scenario.options(SIMULATE) if scenario else {}),
+             **{k: v for k, v in vars(args).items() if v is not None}}  # fmt: skip
     try:
-        track = tracks.load(track_name, param_overrides(args.param))
-        params = model_params(vars(args), scenario.PARAMS if scenario else None)
+        track = tracks.load(given.get("track", tracks.DEFAULT_TRACK), param_overrides(args.param))
+        params = model_params(given)
         defaults = track.defaults_raw()
-        if args.x0 is not None:
-            x0 = args.x0
-        elif scenario:
-            x0 = list(scenario.X0)
+        if given.get("x0") is not None:
+            x0 = given["x0"]
         else:
             x0 = track.resolve_x0(defaults.get("x0", [0.0, 1.0, "l_mid", 0.0]),
                                   defaults.get("l_bounds", [0.3, 0.5]))  # fmt: skip
         xf, mode = start_state(x0)
         target = args.target
-        if target is None and args.t_end is None and scenario:
-            target = scenario.TARGET
+        if target is None and args.t_end is None:
+            target = given.get("target")
         t_end = args.t_end
         if t_end is None and target is None:
             t_end = float(defaults.get("T", 5.0))
-        e = args.e if args.e is not None else (scenario.RESTITUTION if scenario else 0.0)
+        e = given.get("e", 0.0)
         settings = HybridSettings(h=args.h if args.h is not None else H_DEFAULT, e=e,
                                   jumps=args.jumps, t_end=t_end, target=target)  # fmt: skip
     except StartError as exc:
@@ -84,7 +84,7 @@ def _resolve(args: argparse.Namespace) -> tuple[HybridModel, np.ndarray, HybridS
                          "modelled on tracks in the x-z plane that run forward in x)")  # fmt: skip
     if mode == FLIGHT and not args.jumps:
         raise InputError("--x0: a start in the air (gap > 0 or gap' > 0) needs --jumps")
-    record = {"scenario": scenario.settings() if scenario else None}
+    record = {"scenario": scenario.record() if scenario else None}
     return HybridModel(track, params, args.backend), np.array(x0, dtype=float), settings, record
 
 

@@ -72,7 +72,7 @@ def options(argv: list[str] | None) -> dict:
     merged.update(config)
     scenario = args.get("scenario") or config.get("scenario")
     if scenario:
-        merged.update(SCENARIOS[scenario].solve_options())
+        merged.update(SCENARIOS[scenario].options(SOLVE))
     merged.update({k: v for k, v in args.items() if v is not None})
     return merged
 

@@ -4,14 +4,13 @@ their track (:func:`for_track`)."""
 
 from __future__ import annotations
 
-from types import ModuleType
-
 from pumptrack.scenario import Scenario
-from pumptrack.scenarios import roller_benchmark
 from pumptrack.scenarios.paper_scenario import PaperScenario
+from pumptrack.scenarios.roller_benchmark import RollerBenchmark
 from pumptrack.tracks import Track
 
-SCENARIOS: dict[str, ModuleType] = {roller_benchmark.NAME: roller_benchmark}
+#: The scenarios a run can name (``--scenario NAME``): the options they set.
+SCENARIOS: dict[str, Scenario] = {sc.name: sc for sc in (RollerBenchmark(),)}
 #: The scenarios with outputs of their own (summary entry, table, figures, report sections).
 OUTPUT_SCENARIOS: tuple[Scenario, ...] = (PaperScenario(),)
 

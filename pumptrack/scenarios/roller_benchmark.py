@@ -17,7 +17,9 @@ import math
 import numpy as np
 
 from pumptrack import layout
+from pumptrack.options import SIMULATE, SOLVE
 from pumptrack.params import Params
+from pumptrack.scenario import Scenario
 from pumptrack.tracks import Track
 
 NAME = "roller-benchmark"
@@ -84,3 +86,22 @@ def solve_options() -> dict:
         "target": TARGET,
         "objective": "min-time",
     }
+
+
+class RollerBenchmark(Scenario):
+    """The follow-up's problem as ``--scenario roller-benchmark``."""
+
+    name = NAME
+
+    def options(self, command: str) -> dict:
+        """solve's: the problem (track, masses, g, x0, bounds, target, min-time); simulate's:
+        the track, masses, g, x0, target and restitution."""
+        if command == SOLVE:
+            return solve_options()
+        if command == SIMULATE:
+            masses = {k: getattr(PARAMS, k) for k in ("m_b", "m_r", "g_grav")}
+            return {"track": TRACK, **masses, "x0": list(X0), "target": TARGET, "e": RESTITUTION}
+        return {}
+
+    def record(self) -> dict:
+        return settings()
