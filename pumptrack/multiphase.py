@@ -1,4 +1,6 @@
-"""Minimum time with jumps: a multi-phase multiple-shooting NLP over a given phase sequence.
+"""Minimum time with jumps: a multi-phase multiple-shooting NLP over a given phase sequence, each
+phase a block of the single-phase transcription (:mod:`pumptrack.shooting`: its states, inputs
+and T, its defect and path rows).
 
 ::
 
@@ -29,13 +31,13 @@ import casadi as ca
 import numpy as np
 
 from pumptrack import layout, path_constraints
-from pumptrack.arrays import FloatArray
+from pumptrack.arrays import FloatArray, IntArray
 from pumptrack.event_rollout import FLIGHT, GROUND
 from pumptrack.limits import PathLimits
 from pumptrack.nlp import Progress, call_solver, nlpsol_options
 from pumptrack.phase_functions import PhaseFunctions
 from pumptrack.problem import MIN_STEP, OcpSettings
-from pumptrack.shooting import DEFECT, END, PATH
+from pumptrack.shooting import DEFECT, END, PATH, Stages, stages
 
 #: The kinds of constraint rows: the transcription's continuity defects and path limits
 #: (pumptrack.shooting: PATH here are the settings' limits but the ground's floor on N), then
@@ -84,11 +86,18 @@ class PhaseValues:
 
 
 @dataclass(frozen=True)
-class _Symbols:
+class _Phase:
+    """A phase of the NLP: its mode and its block of the decision vector, a single-phase
+    transcription's (pumptrack.shooting, IPOPT's order: x_0 .. x_n, u, T)."""
+
     mode: str
-    X: ca.MX
-    U: ca.MX
-    T: ca.MX
+    st: Stages
+
+    @property
+    def T(self) -> ca.MX:
+        """The phase's duration [s]."""
+        assert self.st.p is not None
+        return self.st.p[0]
 
 
 @dataclass(frozen=True)
@@ -135,39 +144,41 @@ def ground_limits(limits: PathLimits) -> PathLimits:
 
 
 def _phase_rows(
-    settings: OcpSettings, fns: PhaseFunctions, ph: _Symbols
-) -> list[tuple[ca.MX, float, float, int]]:
-    """A phase's defect and path rows, (expression, lower, upper, kind): on the ground the
+    settings: OcpSettings, fns: PhaseFunctions, ph: _Phase
+) -> tuple[ca.MX, FloatArray, FloatArray, IntArray]:
+    """A phase's defect and path rows (g, its bounds, each row's kind) from the single-phase
+    transcription's rows (:meth:`pumptrack.shooting.Stages.constraints`): on the ground the
     settings' limits at every RK4 stage (N >= max(0, N_min) first, then the grip and the link
     power), in flight the gap >= 0 and the link power."""
-    n = ph.U.shape[1]
+    X, U = ph.st.X, ph.st.U
+    n = U.shape[1]
     H = ca.repmat(ph.T / n, 1, n)
+    path: list[tuple[ca.MX, float, float, int]]
     if ph.mode == GROUND:
-        x_next = fns.ground_step.map(n)(ph.X[:, :n], ph.U, H)
-        q = path_constraints.stage_quantities(fns.ground_path, ph.X, ph.U, H)
+        x_next = fns.ground_step.map(n)(X[:, :n], U, H)
+        q = path_constraints.stage_quantities(fns.ground_path, X, U, H)
         rows = path_constraints.limit_rows(ground_limits(settings.limits), q)
-        path = [(ca.vec(e), lo, hi, GROUND_N if k == 0 else PATH)
-                for k, (e, lo, hi) in enumerate(rows)]  # fmt: skip
+        path = [(e, lo, hi, GROUND_N if k == 0 else PATH) for k, (e, lo, hi) in enumerate(rows)]
     else:
-        x_next, gaps, *power = fns.flight.map(n)(ph.X[:, :n], ph.U, H)
-        path = [(ca.vec(gaps), 0.0, np.inf, FLIGHT_GAP)]
+        x_next, gaps, *power = fns.flight.map(n)(X[:, :n], U, H)
+        path = [(gaps, 0.0, np.inf, FLIGHT_GAP)]
         if settings.max_power is not None:
-            path.append((ca.vec(power[0]), -np.inf, settings.max_power, PATH))
-    return [(ca.vec(ph.X[:, 1:] - x_next), 0.0, 0.0, DEFECT), *path]
+            path.append((power[0], -np.inf, settings.max_power, PATH))
+    return ph.st.constraints(x_next, path)
 
 
 def _junction_rows(
-    fns: PhaseFunctions, a: _Symbols, b: _Symbols
+    fns: PhaseFunctions, a: _Phase, b: _Phase
 ) -> list[tuple[ca.MX, float, float, int]]:
     """The rows joining phase a to phase b: lift-off or landing (module docstring)."""
-    end, u_end, u_next = a.X[:, -1], a.U[0, -1], b.U[0, 0]
+    end, u_end, u_next = a.st.X[:, -1], a.st.U[0, -1], b.st.U[0, 0]
     if a.mode == GROUND:
         return [
-            (b.X[GROUND_IN_FLIGHT, 0] - end, 0.0, 0.0, JUNCTION),
+            (b.st.X[GROUND_IN_FLIGHT, 0] - end, 0.0, 0.0, JUNCTION),
             (fns.normal_force(end, u_end), 0.0, np.inf, LIFT_OFF_N),
             (fns.normal_force(end, u_next), -np.inf, 0.0, LIFT_OFF_N),
         ]
-    return [(b.X[:, 0] - fns.landing(end, u_end), 0.0, 0.0, JUNCTION)]
+    return [(b.st.X[:, 0] - fns.landing(end, u_end), 0.0, 0.0, JUNCTION)]
 
 
 def _bounds(settings: OcpSettings, plan: PhasePlan) -> tuple[FloatArray, FloatArray]:
@@ -206,27 +217,22 @@ def build(
     """The multi-phase NLP of min-time ``settings`` over the phase sequence ``plan``;
     ``options``: IPOPT options merged into the settings' ones."""
     start = time.perf_counter()
-    phases = []
-    for k, (mode, n) in enumerate(zip(plan.modes, plan.intervals, strict=True)):
-        X = ca.MX.sym(f"X{k}", state_size(mode), n + 1)
-        phases.append(_Symbols(mode, X, ca.MX.sym(f"U{k}", 1, n), ca.MX.sym(f"T{k}")))
-    # w per phase: the states node by node (x_0, x_1, ...), the inputs, T
-    parts = []
-    for ph in phases:
-        parts += [ca.vec(ph.X), ca.vec(ph.U), ph.T]
-    w = ca.vertcat(*parts)
-    rows = []
-    for ph in phases:
-        rows += _phase_rows(settings, fns, ph)
-    for a, b in zip(phases, phases[1:], strict=False):
-        rows += _junction_rows(fns, a, b)
-    g = ca.vertcat(*(r[0] for r in rows))
-    lbg = np.concatenate([np.full(r[0].shape[0], r[1]) for r in rows])
-    ubg = np.concatenate([np.full(r[0].shape[0], r[2]) for r in rows])
-    kinds = np.concatenate([np.full(r[0].shape[0], r[3]) for r in rows])
+    # each phase a single-phase block (x_0 .. x_n, u, T), one after the other
+    phases = [
+        _Phase(mode, stages(n, 1, False, nx=state_size(mode), name=str(k)))
+        for k, (mode, n) in enumerate(zip(plan.modes, plan.intervals, strict=True))
+    ]
+    w = ca.vertcat(*(ph.st.w for ph in phases))
+    parts = [_phase_rows(settings, fns, ph) for ph in phases]
+    joins = [r for a, b in zip(phases, phases[1:], strict=False) for r in _junction_rows(fns, a, b)]
+    g = ca.vertcat(*(p[0] for p in parts), *(r[0] for r in joins))
+    lbg, ubg, kinds = (
+        np.concatenate([*(p[i] for p in parts), *(np.full(r[0].shape[0], r[i]) for r in joins)])
+        for i in (1, 2, 3)
+    )
     cost = ca.MX(0)
     for ph in phases:
-        cost += ph.T + settings.u_weight * ph.T / ph.U.shape[1] * ca.sumsqr(ph.U)
+        cost += ph.T + settings.u_weight * ph.T / ph.st.n * ca.sumsqr(ph.st.U)
     opts = nlpsol_options(settings.with_(solver="ipopt"), False, False,
                            {"ipopt": options} if options else None)  # fmt: skip
     callback = None

@@ -51,32 +51,35 @@ class Stages:
     index_u: IntArray  #: (N,) positions of the inputs
     index_a: IntArray  #: (N, n_a) positions of the auxiliary controls
     index_p: IntArray  #: (N+1, n_p) positions of the parameters (all the same for IPOPT)
+    p: ca.MX | None = None  #: IPOPT's one parameter vector (n_p,); None: fatrop's, per stage
 
     def constraints(
         self,
         x_next: ca.MX,
-        path: list[tuple[ca.MX, float, float]],
+        path: list[tuple[ca.MX, float, float]] | list[tuple[ca.MX, float, float, int]],
         carried: ca.MX | None = None,
     ) -> tuple[ca.MX, FloatArray, FloatArray, IntArray]:
         """The gap and path rows (g, its bounds, each row's kind), in the solver's order, from
-        the states the integrator predicts (4 x N), the path limits' rows (each rows x N, its
-        bounds; :func:`pumptrack.path_constraints.limit_rows`) and, for fatrop, what each stage
-        parameter carries to the next stage (n_p x N; None: itself)."""
+        the states the integrator predicts (nx x N), the path limits' rows (each rows x N, its
+        bounds and, optionally, its kind: PATH unless given; a phase of the multi-phase NLP
+        names its own; :func:`pumptrack.path_constraints.limit_rows`) and, for fatrop, what each
+        stage parameter carries to the next stage (n_p x N; None: itself)."""
         gap = self.X[:, 1:] - x_next
         if self.stagewise and self.n_p:
             gap = ca.vertcat(gap, self.P[:, 1:] - (self.P[:, :-1] if carried is None else carried))
         per_row = [
             (np.zeros(gap.shape[0]), np.zeros(gap.shape[0]), np.full(gap.shape[0], DEFECT)),
-            *((np.full(e.shape[0], lo), np.full(e.shape[0], hi), np.full(e.shape[0], PATH))
-              for e, lo, hi in path),
+            *((np.full(e.shape[0], lo), np.full(e.shape[0], hi),
+               np.full(e.shape[0], kind[0] if kind else PATH))
+              for e, lo, hi, *kind in path),
         ]  # fmt: skip
         if self.stagewise:  # interval by interval: its gap rows, then its path rows
-            g = ca.vec(ca.vertcat(gap, *(e for e, _, _ in path)))
+            g = ca.vec(ca.vertcat(gap, *(e for e, *_ in path)))
             lbg, ubg, kind = (
                 np.tile(np.concatenate(c), self.n) for c in zip(*per_row, strict=True)
             )
             return g, lbg, ubg, kind
-        g = ca.vertcat(ca.vec(gap), *(ca.vec(e) for e, _, _ in path))
+        g = ca.vertcat(ca.vec(gap), *(ca.vec(e) for e, *_ in path))
         lbg, ubg, kind = (
             np.concatenate([np.tile(r, self.n) for r in c]) for c in zip(*per_row, strict=True)
         )
@@ -108,13 +111,16 @@ class Stages:
         return w[self.index_p], w[self.index_a]
 
 
-def stages(n: int, n_p: int, stagewise: bool, n_a: int = 0) -> Stages:
+def stages(
+    n: int, n_p: int, stagewise: bool, n_a: int = 0, nx: int = NX, name: str = ""
+) -> Stages:
     """The NLP's symbols for N = n intervals, n_p stage parameters and n_a auxiliary controls
-    per interval in the chosen order."""
+    per interval in the chosen order; ``nx`` states (IPOPT's order: a flight phase has 6), the
+    symbols' names suffixed with ``name`` (a phase's number)."""
     if not stagewise:
-        X, U, p = ca.MX.sym("X", NX, n + 1), ca.MX.sym("U", 1, n), ca.MX.sym("p", n_p)
-        A = ca.MX.sym("A", n_a, n)
-        nx = NX * (n + 1)
+        X, U = ca.MX.sym(f"X{name}", nx, n + 1), ca.MX.sym(f"U{name}", 1, n)
+        p = ca.MX.sym(f"p{name}", n_p)
+        A = ca.MX.sym(f"A{name}", n_a, n)
         return Stages(
             n=n,
             n_p=n_p,
@@ -125,11 +131,14 @@ def stages(n: int, n_p: int, stagewise: bool, n_a: int = 0) -> Stages:
             U=U,
             A=A,
             P=ca.repmat(p, 1, n + 1),
-            index_x=np.arange(nx).reshape(n + 1, NX),
-            index_u=nx + np.arange(n),
-            index_a=nx + n + np.arange(n * n_a).reshape(n, n_a),
-            index_p=np.tile(nx + n + n * n_a + np.arange(n_p), (n + 1, 1)),
+            index_x=np.arange(nx * (n + 1)).reshape(n + 1, nx),
+            index_u=nx * (n + 1) + np.arange(n),
+            index_a=nx * (n + 1) + n + np.arange(n * n_a).reshape(n, n_a),
+            index_p=np.tile(nx * (n + 1) + n + n * n_a + np.arange(n_p), (n + 1, 1)),
+            p=p,
         )
+    if nx != NX:
+        raise ValueError(f"fatrop's stage order holds the ground's {NX} states, not {nx}")
     width = NX + n_p + 1 + n_a  # one stage: x_k, p_k, u_k, a_k
     Z, last = ca.MX.sym("Z", width, n), ca.MX.sym("z_N", NX + n_p)
     start = width * np.arange(n + 1)[:, None]
