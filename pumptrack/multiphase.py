@@ -109,7 +109,7 @@ class JumpNlp:
     ubw: FloatArray
     lbg: FloatArray
     ubg: FloatArray
-    row_kinds: FloatArray
+    row_kinds: IntArray
     plan: PhasePlan
     settings: OcpSettings
     build_seconds: float
@@ -226,10 +226,12 @@ def build(
     parts = [_phase_rows(settings, fns, ph) for ph in phases]
     joins = [r for a, b in zip(phases, phases[1:], strict=False) for r in _junction_rows(fns, a, b)]
     g = ca.vertcat(*(p[0] for p in parts), *(r[0] for r in joins))
-    lbg, ubg, kinds = (
-        np.concatenate([*(p[i] for p in parts), *(np.full(r[0].shape[0], r[i]) for r in joins)])
-        for i in (1, 2, 3)
-    )
+    def column(i: int) -> FloatArray:
+        return np.concatenate(
+            [*(p[i] for p in parts), *(np.full(r[0].shape[0], r[i]) for r in joins)]
+        ).astype(float)
+
+    lbg, ubg, kinds = column(1), column(2), column(3).astype(int)
     cost = ca.MX(0)
     for ph in phases:
         cost += ph.T + settings.u_weight * ph.T / ph.st.n * ca.sumsqr(ph.st.U)
