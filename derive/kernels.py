@@ -90,7 +90,10 @@ def acceleration_derivatives(mech: Mechanics) -> tuple[sp.Expr, list[sp.Expr], l
     return implicit_acceleration(mass, rest, dm, de, d2m, d2e)
 
 
-CONTACT_DOC = "N, T, S [N]; grip [-]; P_link, P_int [W]; G [N] (3); G . v_b, P_rolling, P_air [W]."
+CONTACT_DOC = (
+    "N, T, S [N]; grip [-]; P_link, P_int [W]; G [N] (3); G . v_b, P_rolling, P_air [W]; "
+    "F_link [N]; v_link [m/s]."
+)
 
 
 def contact_outputs(mech: Mechanics, acc: sp.Expr | None = None) -> list[sp.Expr]:
@@ -128,6 +131,8 @@ def contact_outputs(mech: Mechanics, acc: sp.Expr | None = None) -> list[sp.Expr
         ground.dot(lo.v_bike),
         lo.p_rolling(acc),
         lo.p_air,
+        on_rider.dot(n0),
+        dl,
     ]
 
 

@@ -76,7 +76,7 @@ LOSSY_KERNELS: dict[str, str] = {
 KERNEL_JET_ORDER |= {v: KERNEL_JET_ORDER[k] | JET_WITH_NORMAL for k, v in LOSSY_KERNELS.items()}
 #: The contact quantities the OCP's path constraints read, with exact derivatives in z
 #: (kernel contact_hess: per quantity its value, gradient and packed Hessian, PATH_BLOCK each).
-PATH_QUANTITIES: tuple[str, ...] = ("N", "T", "S", "P_link")
+PATH_QUANTITIES: tuple[str, ...] = ("N", "T", "S", "P_link", "F_link", "v_link")
 KERNEL_JET_ORDER["contact_jac"] = 3 | JET_WITH_NORMAL
 KERNEL_JET_ORDER["contact_hess"] = 4 | JET_WITH_NORMAL
 
@@ -124,7 +124,9 @@ KERNEL_OUTPUTS: dict[str, dict[str, tuple[int, int]]] = {
     #: the ground's force on the bike G, and G decomposed at the bike: N = G.nu (normal),
     #: T = G.t (along the path), S = G.(nu x t) (lateral); grip = sqrt(S^2 + T^2) / N; the
     #: rider's powers P_link = (F_r . n) l' and P_int = F_r . (v_r - v_b); G . v_b; the powers
-    #: lost to rolling resistance and to air drag (>= 0 when moving forward on the ground).
+    #: lost to rolling resistance and to air drag (>= 0 when moving forward on the ground);
+    #: the rider's push along the link F_link = F_r . n (> 0: the rider pushes the bike away)
+    #: and the link's rate v_link = l' (the rider's force-velocity limit reads both).
     "contact": {
         "N": (0, 1),
         "T": (1, 1),
@@ -136,6 +138,8 @@ KERNEL_OUTPUTS: dict[str, dict[str, tuple[int, int]]] = {
         "P_ground": (9, 1),
         "P_rolling": (10, 1),
         "P_air": (11, 1),
+        "F_link": (12, 1),
+        "v_link": (13, 1),
     },
 }
 KERNEL_OUTPUTS |= {v: KERNEL_OUTPUTS[k] for k, v in LOSSY_KERNELS.items()}
