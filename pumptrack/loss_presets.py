@@ -14,7 +14,15 @@ BMX or pump-track bike (20-26 inch knobby or semi-slick tyres at 2-3 bar):
   rider stands up and moves: 0.5 m^2.
 - ``rho``: dry air at 20 C and sea level, 1.2 kg/m^3.
 
+- ``mu`` (the grip a surface gives, :data:`GRIP`): the peak friction coefficient of a rubber
+  tyre on dry asphalt or concrete is about 0.8-1.0 (Pacejka, Tire and Vehicle Dynamics, 3rd ed.,
+  Butterworth-Heinemann 2012, ch. 1; for bicycle tyres, Wilson and Schmidt, ch. 7, on braking:
+  about 0.8 dry); on hard-packed dirt about 0.5-0.7 (loose over hard: lower). Chosen: 0.8 on
+  asphalt, 0.6 on dirt, the lower ends for knobby tyres cornering, not braking straight.
+
 These are a starting point: c_rr varies by a factor two with the tyre and its pressure.
+A surface is a losses preset with its grip: the realistic model's default is ``asphalt``
+unless a track's ``[defaults]`` names its ``surface`` (:mod:`pumptrack.model_defaults`).
 """
 
 from __future__ import annotations
@@ -25,6 +33,12 @@ PRESETS: dict[str, dict[str, float]] = {
     "asphalt": {"c_rr": 0.012, "CdA": 0.5, "rho": 1.2},
     "dirt": {"c_rr": 0.025, "CdA": 0.5, "rho": 1.2},
 }
+
+
+#: surface -> the friction coefficient mu its tyres have (the grip limit); "none" has no surface.
+GRIP: dict[str, float] = {"asphalt": 0.8, "dirt": 0.6}
+#: The surfaces (the presets with a grip).
+SURFACES = tuple(GRIP)
 
 
 def preset(name: str) -> dict[str, float]:
