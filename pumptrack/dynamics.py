@@ -198,7 +198,8 @@ class Contact:
     ``power_link`` = (F_r . n) l' (changes K + U), ``power_internal`` = F_r . (v_r - v_b), and
     ``power_ground`` = G . v_b (= power_link - power_internal on the lossless model: n(s) is
     imposed, so the ground pushes along the path), and the powers lost to rolling resistance
-    and to air drag (``power_rolling``, ``power_air``; zero without losses). Along any run
+    and to air drag (``power_rolling``, ``power_air``; zero without losses); ``force_link`` =
+    F_r . n, the rider's push along the link (P_link = force_link l'). Along any run
     d(K + U)/dt = power_link - power_rolling - power_air.
     """
 
@@ -212,6 +213,8 @@ class Contact:
     power_ground: FloatArray
     power_rolling: FloatArray
     power_air: FloatArray
+    force_link: FloatArray  #: F_link = F_r . n: the rider's push along the link [N] (> 0: away)
+    rate_link: FloatArray  #: l': the link's rate [m/s] (the force-velocity profile's v)
 
 
 def contact(
@@ -235,4 +238,6 @@ def contact(
         power_ground=b["P_ground"].reshape(batch),
         power_rolling=b["P_rolling"].reshape(batch),
         power_air=b["P_air"].reshape(batch),
+        force_link=b["F_link"].reshape(batch),
+        rate_link=b["v_link"].reshape(batch),
     )

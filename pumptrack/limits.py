@@ -1,5 +1,6 @@
 """The path limits a problem may set, validated: the ground's floor on N, the grip, the rider's
-power (which the transcription enforces at every RK4 stage, :mod:`pumptrack.path_constraints`).
+power and the rider's force-velocity profile (push and pull along the link), which the
+transcription enforces at every RK4 stage (:mod:`pumptrack.path_constraints`).
 """
 
 from __future__ import annotations
@@ -15,12 +16,19 @@ class PathLimits:
     min_normal_force: float | None = None  #: N_min [N]
     grip: float | None = None  #: friction coefficient mu [-]
     max_power: float | None = None  #: P_max [W]
+    #: the push along the link F_link <= F0 (1 - l' / v0): F0 [N] and v0 [m/s], both or neither
+    push_force: float | None = None
+    push_speed: float | None = None
+    pull_force: float | None = None  #: F_link >= -pull [N]: the arms pulling the bike up
 
     def __post_init__(self) -> None:
         checks = (
             ("min_normal_force", "N", lambda v: v >= 0, "zero or positive"),
             ("grip", "-", lambda v: v > 0, "positive"),
             ("max_power", "W", lambda v: v > 0, "positive"),
+            ("push_force", "N", lambda v: v > 0, "positive"),
+            ("push_speed", "m/s", lambda v: v > 0, "positive"),
+            ("pull_force", "N", lambda v: v >= 0, "zero or positive"),
         )
         for name, unit, ok, what in checks:
             value = getattr(self, name)
@@ -31,10 +39,18 @@ class PathLimits:
             if not (math.isfinite(value) and ok(value)):
                 raise ValueError(f"{name} must be {what} and finite [{unit}], got {value!r}")
             object.__setattr__(self, name, float(value))
+        if (self.push_force is None) != (self.push_speed is None):
+            raise ValueError(
+                "the force-velocity limit needs both push_force F0 [N] and push_speed v0 [m/s]"
+            )
 
     @property
     def active(self) -> bool:
-        return any(v is not None for v in (self.min_normal_force, self.grip, self.max_power))
+        return any(
+            v is not None
+            for v in (self.min_normal_force, self.grip, self.max_power, self.push_force,
+                      self.pull_force)
+        )  # fmt: skip
 
     @property
     def normal_floor(self) -> float | None:

@@ -34,7 +34,11 @@ from pathlib import Path
 from typing import Any
 
 from pumptrack.layout import PARAM_NAMES
-from pumptrack.loss_presets import PRESETS
+from pumptrack.loss_presets import PRESETS, SURFACES
+from pumptrack.riders import preset_names
+
+#: The rider presets (pumptrack/data/riders.toml).
+RIDER_PRESETS = preset_names()
 
 #: The commands (and files) that take options: solve, simulate, a config file, a sweep file's
 #: [base] and axes; the sweep's run and plot command lines, the viewer, the figures' and the
@@ -82,6 +86,7 @@ GROUPS: dict[str, dict[str, Group]] = {
         "track": Group("track"),
         "problem": Group("optimal control problem (default: the track's [defaults])"),
         "model": Group("model parameters (paper's Table I by default)"),
+        "rider": Group("the rider and the ground (realistic by default but on the paper's track)"),
         "run": Group("running and output"),
     },
     SIMULATE: {"stop": Group(None, exclusive=True)},
@@ -387,6 +392,69 @@ ALL: tuple[Option, ...] = (
         metavar="P",
         group="problem",
         setting="max_power",
+    ),
+    Option(
+        "push-force",
+        NUMBER,
+        "the rider's push along the link at rest, F0 [N]: F_link <= F0 (1 - l'/v0) at every "
+        "RK4 stage (realistic model: the rider's)",
+        unit="N",
+        metavar="F0",
+        group="rider",
+        setting="push_force",
+        plausible=Range(100.0, 8000.0, "a rider pushes 0.5-6 times the body's weight"),
+    ),
+    Option(
+        "push-speed",
+        NUMBER,
+        "the extension rate v0 [m/s] at which the rider's push vanishes (with --push-force)",
+        unit="m/s",
+        metavar="V0",
+        group="rider",
+        setting="push_speed",
+        plausible=Range(0.5, 8.0, "squat-jump profiles have v0 of 2-4 m/s"),
+    ),
+    Option(
+        "pull-force",
+        NUMBER,
+        "the hardest pull of the bike towards the body [N]: F_link >= -PULL at every RK4 "
+        "stage (realistic model: the rider's)",
+        unit="N",
+        metavar="PULL",
+        group="rider",
+        setting="pull_force",
+    ),
+    Option(
+        "rider",
+        CHOICE,
+        "a human rider's reach, quickness and strength from a documented preset "
+        "(pumptrack/data/riders.toml; default of the realistic model: trained)",
+        choices=RIDER_PRESETS,
+        group="rider",
+    ),
+    Option(
+        "rider-file",
+        PATH,
+        "a measured rider: a TOML of the preset keys (mass, height, F0_per_kg, v0, ...) over "
+        "its 'base' preset",
+        metavar="FILE.toml",
+        group="rider",
+    ),
+    Option(
+        "surface",
+        CHOICE,
+        "the surface's losses and grip (default of the realistic model: the track's, else "
+        "asphalt)",
+        choices=SURFACES,
+        group="rider",
+    ),
+    Option(
+        "ideal",
+        FLAG,
+        "the ideal model on any track: the ground may pull, no losses, no human limits "
+        "(the paper's track has it by default)",
+        default=False,
+        group="rider",
     ),
     Option(
         "solver",

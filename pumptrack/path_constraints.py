@@ -3,7 +3,9 @@
 - no lift-off: ``N >= N_min`` (the ground only pushes);
 - grip: ``T^2 + S^2 <= mu^2 N^2`` with ``N >= 0`` (the friction a line needs, squared so it
   stays smooth where the ground force is small);
-- rider power: ``P_link <= P_max``.
+- rider power: ``P_link <= P_max``;
+- the rider's force-velocity profile: ``F_link + (F0 / v0) l' <= F0`` (the push along the link
+  ``F_link = F_r . n`` at most ``F0 (1 - l' / v0)``) and ``F_link >= -pull`` (the arms).
 
 They hold at the four stage points of each RK4 step, not only at the grid points: an optimiser
 exploits sampling (a bang-bang input can meet a limit at the nodes and break it in between),
@@ -63,4 +65,9 @@ def limit_rows(
         parts.append((row["T"] ** 2 + row["S"] ** 2 - mu2 * row["N"] ** 2, -math.inf, 0.0))
     if limits.max_power is not None:
         parts.append((row["P_link"], -math.inf, limits.max_power))
+    if limits.push_force is not None and limits.push_speed is not None:
+        slope = limits.push_force / limits.push_speed
+        parts.append((row["F_link"] + slope * row["v_link"], -math.inf, limits.push_force))
+    if limits.pull_force is not None:
+        parts.append((row["F_link"], -limits.pull_force, math.inf))
     return parts

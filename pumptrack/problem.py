@@ -19,10 +19,13 @@ import numpy as np
 from pumptrack import layout
 from pumptrack.limits import PathLimits
 from pumptrack.params import Params
+from pumptrack.riders import Rider
 from pumptrack.tracks import Track, TrackError, default
 
 #: The objectives (:mod:`pumptrack.objectives` transcribes each).
 KINDS = ("distance", "min-time", "laps", "periodic")
+#: The settings that are path limits (pumptrack.limits.PathLimits' fields, in its order).
+LIMIT_FIELDS = tuple(f.name for f in fields(PathLimits))
 #: The objectives whose horizon T is a variable.
 FREE_TIME = ("min-time", "laps", "periodic")
 #: Shooting intervals of a free-time problem unless --N says otherwise (laps: this many per lap).
@@ -114,6 +117,13 @@ class OcpSettings:
     min_normal_force: float | None = None
     grip: float | None = None
     max_power: float | None = None
+    #: the rider's force-velocity limit F_link <= F0 (1 - l' / v0) [N, m/s] and pull [N]
+    push_force: float | None = None
+    push_speed: float | None = None
+    pull_force: float | None = None
+    #: the rider the run is for (:mod:`pumptrack.riders`): what its results are judged against
+    #: (summary.json's rideable); None: the ideal model's, judged against riders.DEFAULT
+    rider: Rider | None = None
     objective: str = "distance"  #: one of OBJECTIVES
     #: free time: the s(T) to reach, in the track's coordinate; None: one lap from the start
     #: on a closed track (K laps for "laps"), the end of an open one
@@ -173,7 +183,7 @@ class OcpSettings:
             object.__setattr__(self, "min_normal_force", 0.0)
         object.__setattr__(self, "_implied", frozenset({"min_normal_force"} if implied else ()))
         limits = self.limits  # validates them
-        for name in ("min_normal_force", "grip", "max_power"):
+        for name in LIMIT_FIELDS:
             object.__setattr__(self, name, getattr(limits, name))
         self._check_objective()
         self._check_solver()
@@ -187,7 +197,7 @@ class OcpSettings:
     @property
     def limits(self) -> PathLimits:
         """The path constraints of these settings."""
-        return PathLimits(self.min_normal_force, self.grip, self.max_power)
+        return PathLimits(**{name: getattr(self, name) for name in LIMIT_FIELDS})
 
     def _check_intervals(self) -> None:
         """N: T / h for distance, given or DEFAULT_N (per lap) for free time; at most
@@ -337,10 +347,13 @@ class OcpSettings:
     def as_dict(self) -> dict:
         """All settings, JSON-ready; the track as its summary (name, hash, parameters)."""
         d = {
-            f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("params", "track")
+            f.name: getattr(self, f.name)
+            for f in fields(self)
+            if f.name not in ("params", "track", "rider")
         }
         d["x0"] = list(self.initial_state)
         d["params"] = self.params.as_dict()
+        d["rider"] = None if self.rider is None else self.rider.as_dict()
         d["track"] = self.track.as_dict()
         d["N"] = self.N
         return d
