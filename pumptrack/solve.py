@@ -19,10 +19,12 @@ from pathlib import Path
 
 from pumptrack import (
     __version__,
+    model_defaults,
     parallel,
     provenance,
     result_files,
     results,
+    rideable,
     steady_summary,
     tracks,
 )
@@ -38,6 +40,7 @@ from pumptrack.config import ConfigError, implausible
 from pumptrack.config import read as read_config
 from pumptrack.evaluation import Evaluation
 from pumptrack.guess import NoGuessError
+from pumptrack.model_defaults import Model
 from pumptrack.nlp import OcpResult
 from pumptrack.options import SETTINGS, SOLVE
 from pumptrack.pipeline import SOLVER_NAMES, solve_problem
@@ -89,16 +92,25 @@ def settings_from(
 ) -> OcpSettings:
     """OcpSettings from merged options; InputError on anything invalid. ``track``: the track
     of ``opts`` already loaded (a sweep loads each track once for many points)."""
+    return model_settings(opts, say, track)[0]
+
+
+def model_settings(
+    opts: dict, say: Callable[[str], None] | None = None, track: tracks.Track | None = None
+) -> tuple[OcpSettings, Model]:
+    """:func:`settings_from` and the model (realistic or ideal) whose values it filled in for
+    the options not given (:mod:`pumptrack.model_defaults`)."""
     try:
         track = track or tracks.load(opts.get("track") or tracks.DEFAULT_TRACK,
                                      param_overrides(opts.get("param")), say)  # fmt: skip
+        opts, model = model_defaults.apply(opts, track)
         params = model_params(opts)
-        kwargs = {SETTINGS[k]: opts[k] for k in SETTING_KEYS if k in opts}
+        kwargs = {SETTINGS[k]: opts[k] for k in SETTING_KEYS if opts.get(k) is not None}
         if "laps" in kwargs and "objective" not in kwargs:
             kwargs["objective"] = "laps"
         if ("power" in kwargs or "lap_time" in kwargs) and "objective" not in kwargs:
             kwargs["objective"] = "periodic"
-        return OcpSettings(params=params, track=track, **kwargs)
+        return OcpSettings(params=params, track=track, rider=model.rider, **kwargs), model
     except (TypeError, ValueError) as exc:
         raise InputError(str(exc)) from exc
 
@@ -166,6 +178,23 @@ def table(summary: dict, scenarios: tuple[Scenario, ...] = ()) -> str:
     return "\n".join(lines)
 
 
+def verdicts(summary: dict) -> str:
+    """The terminal's last lines: the model, and whether the optimum and the best passive run
+    can be ridden (summary.json's rideable)."""
+    judged = summary["rideable"]["judged_against"]
+    model = summary.get("model") or {"name": "ideal"}
+    if model["name"] == "ideal":
+        head = f"model: ideal (judged against the {judged['rider']} rider on {judged['surface']})"
+    else:
+        head = f"model: realistic (the {model['rider']} rider on {model['surface']})"
+    lines = [head]
+    best = summary.get("passive_best") or next(iter(summary["passive"]), None)
+    if best is not None:
+        lines.append(f"passive {best}: {rideable.line(summary['passive'][best]['rideable'])}")
+    lines.append(rideable.line(summary["rideable"]))
+    return "\n".join(lines)
+
+
 def run(opts: dict, settings: OcpSettings) -> int:
     """Solve, compare, write the files; the exit status."""
     checked = {**settings.params.as_dict(), "l_bounds": settings.l_bounds,
@@ -200,6 +229,7 @@ def run(opts: dict, settings: OcpSettings) -> int:
         print(f"pumptrack: fatrop did not succeed ({result.fallback_from}); the result is "
               "IPOPT's, from the same guess (--solver chooses)", file=sys.stderr)  # fmt: skip
     summary["provenance"] = provenance.record(settings.track.spec.digest, opts.get("argv"))
+    summary["model"] = opts.get("model")
     results.write_trajectory(out / "trajectory.csv", result, evaluation.optimum)
     results.write_warm_start(out / results.WARM_START_FILE, result)
     result_files.write_summary(out / "summary.json", summary)
@@ -210,6 +240,7 @@ def run(opts: dict, settings: OcpSettings) -> int:
         written += _figures_and_report(out, opts, result, runs, summary, evaluation, scenarios, say)
     print(table(summary, scenarios))
     print(f"wrote {', '.join(written)} to {out}/")
+    print(verdicts(summary))
     if outcome is not None and result.success and not outcome.exists:
         print(f"answer: {steady_summary.answer(summary['periodic'])}")
         return EXIT_NO_STEADY_LAP
@@ -266,7 +297,8 @@ def main(argv: list[str] | None = None) -> int:
             from pumptrack import solve_jumps
 
             solve_jumps.check_options(opts)
-        settings = settings_from(opts, None if opts["quiet"] else print)
+        settings, model = model_settings(opts, None if opts["quiet"] else print)
+        opts["model"] = model.as_dict()
         status = solve_jumps.run(opts, settings) if opts.get("jumps") else run(opts, settings)
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -193,7 +193,7 @@ def test_power_and_lap_time_apply_to_periodic_only() -> None:
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--track", "oval", "--lap-time", "8"], "periodic needs losses"),
+        (["--track", "oval", "--ideal", "--lap-time", "8"], "periodic needs losses"),
         (["--track", "rollers", "--losses", "asphalt", "--power", "100"], "closed track"),
     ],
 )

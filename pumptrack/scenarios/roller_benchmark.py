@@ -85,6 +85,7 @@ def solve_options() -> dict:
         "u_bounds": list(U_BOUNDS),
         "target": TARGET,
         "objective": "min-time",
+        "ideal": True,  # the follow-up's model: the ground may pull, no losses, no human limits
     }
 
 

@@ -33,7 +33,9 @@ MAX_NAMES = 64
 MAX_HARMONICS = 200
 GEOMETRIES = ("surface", "centreline", "samples")
 RIDER_MODELS = ("normal", "vertical", "samples")
-DEFAULT_KEYS = ("T", "h", "x0", "q", "l_bounds", "u_bounds")
+DEFAULT_KEYS = ("T", "h", "x0", "q", "l_bounds", "u_bounds", "model", "surface")
+#: [defaults] keys that name something (pumptrack.model_defaults checks the names they give).
+DEFAULT_NAMES = ("model", "surface")
 KEYS = (
     "name", "description", "coordinate", "closed", "lap", "length", *GEOMETRIES,
     "surface_coordinate", "path", "bank", "harmonics", "rider", "flip_normal",
@@ -258,6 +260,11 @@ def read(path: Path, source: str | None = None) -> TrackSpec:
     bad = sorted(set(defaults) - set(DEFAULT_KEYS))
     if bad:
         raise _fail(source, f"defaults.{bad[0]}", f"unknown (allowed: {', '.join(DEFAULT_KEYS)})")
+    for key in DEFAULT_NAMES:
+        if key in defaults and not isinstance(defaults[key], str):
+            raise _fail(source, f"defaults.{key}", f"must be a name, got {defaults[key]!r}")
+    if defaults.get("model", "realistic") not in ("realistic", "ideal"):
+        raise _fail(source, "defaults.model", "must be 'realistic' or 'ideal'")
     digest = hashlib.sha256(json.dumps(data, sort_keys=True).encode() + b"\0" + extra).hexdigest()
     return TrackSpec(
         source=source,
