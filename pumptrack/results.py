@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pumptrack import derived, result_files, tracks
+from pumptrack import derived, result_files, rideable, tracks
 from pumptrack.arrays import FloatArray
 from pumptrack.derived import Derived
 from pumptrack.evaluation import Evaluation
@@ -28,6 +28,7 @@ from pumptrack.params import Params
 from pumptrack.passive import PassiveRun, lap_time_reduction_percent, reduction_note
 from pumptrack.problem import FREE_TIME, OcpSettings
 from pumptrack.result_files import Column
+from pumptrack.riders import Rider
 from pumptrack.scenario import Scenario
 from pumptrack.tracks import Track
 from pumptrack.trajectory import LAP_TOL, Trajectory, lap_times, resample, time_to_reach
@@ -74,6 +75,8 @@ def summarize(
                 lap_times(r.trajectory, track.extent, _laps_done(result)) if track.closed else None
             ),
             **derived.summary(evaluation.passive[r.label], r.trajectory.x[:, 0], track),
+            "rideable": rideable.judge(evaluation.passive[r.label], s, r.trajectory.x,
+                                       r.trajectory.u),  # fmt: skip
         }
         for r in runs
     }
@@ -96,6 +99,7 @@ def summarize(
         "speed_gain": float(speed[-1] - speed[0]),
         "mean_power_W": derived.mean_positive_power(evaluation.optimum),
         **derived.summary(evaluation.optimum, result.x[:, 0], track),
+        "rideable": rideable.judge(evaluation.optimum, s, result.x, result.u),
         "objective": result.objective,
         "solver": s.solver,
         "solver_fallback_from": result.fallback_from,
@@ -258,9 +262,11 @@ def settings_from_dict(d: dict) -> OcpSettings:
     """OcpSettings from its ``as_dict`` form (summary["settings"]); what the objective derives
     (distance: N = T / h; free time: T and h) is ignored."""
     free_time = d.get("objective", "distance") in FREE_TIME
-    dropped = ("params", "track", "N", *(("T", "h") if free_time else ()))
+    dropped = ("params", "track", "rider", "N", *(("T", "h") if free_time else ()))
     kwargs = {k: v for k, v in d.items() if k not in dropped}
-    return OcpSettings(params=Params(**d["params"]), track=track_from_dict(d["track"]), **kwargs)
+    rider = Rider.from_dict(d["rider"]) if d.get("rider") else None
+    return OcpSettings(params=Params(**d["params"]), track=track_from_dict(d["track"]),
+                       rider=rider, **kwargs)  # fmt: skip
 
 
 def load_result(folder: Path) -> OcpResult:

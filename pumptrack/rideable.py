@@ -1,0 +1,202 @@
+"""Can a rider ride it? A run's derived quantities judged against a human rider on real ground.
+
+A converged optimum of the ideal model may need the ground to pull the bike down, a grip no
+tyre has, or ten kilowatts from the rider: a wrong answer for a rider, however exact. Every
+result is judged here, at the grid points and the RK4 stages, against the run's rider
+(:mod:`pumptrack.riders`; an ideal run against the paper's measured rider, whose reach and
+l'' bounds are the ideal model's and whose strength is the ``trained`` rider's, on ``asphalt``):
+
+- ground: N >= 0 (the ground only pushes; GROUND_SLACK below zero allowed for the solver's
+  tolerance);
+- grip: sqrt(S^2 + T^2) / N <= mu where the ground pushes;
+- power: P_link <= the rider's peak power;
+- force: the push along the link within the force-velocity profile,
+  F_link <= F0 (1 - l' / v0), and the pull within the arms', F_link >= -pull;
+- reach: l and l'' within the rider's bounds;
+- w_prime: the W' balance of the critical-power model (Skiba et al. 2015's differential form,
+  :func:`w_prime_balance`) stays >= 0.
+
+The result is summary.json's ``rideable`` and the terminal's last line (:func:`line`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from pumptrack import layout, loss_presets, riders
+from pumptrack.arrays import FloatArray
+from pumptrack.derived import Derived
+from pumptrack.integrator import STAGE_WEIGHTS, stages
+from pumptrack.problem import OcpSettings
+
+#: How far below zero N may be and still count as the ground pushing [N] (the solver's
+#: constraint tolerance is ~1e-8 of the forces, kilonewtons).
+GROUND_SLACK = 1.0
+#: The relative slack of the rider's and the surface's limits (the solver's tolerance).
+RELATIVE_SLACK = 1e-6
+#: The surface an ideal run's grip is judged on.
+JUDGED_SURFACE = "asphalt"
+
+
+def w_prime_rate(power: FloatArray | float, balance: FloatArray | float, critical_power: float,
+                 w_prime: float) -> FloatArray:
+    """dW/dt of Skiba's differential W' balance [W]: ``-(P - CP)`` above CP (W' spent),
+    ``(W' - W)(CP - P) / W'`` below it (recovered in proportion to what is spent; Skiba,
+    Fulford, Clarke, Skiba, Int. J. Sports Physiol. Perform. 10(7):881-886, 2015)."""
+    p = np.asarray(power, float)
+    return np.where(p > critical_power, critical_power - p,
+                    (w_prime - balance) * (critical_power - p) / w_prime)  # fmt: skip
+
+
+def w_prime_balance(
+    stage_power: FloatArray, h: float, critical_power: float, w_prime: float
+) -> FloatArray:
+    """The W' balance at the grid points [J], full at t = 0: the balance integrated as a fifth
+    state by the model's own RK4 step (stage j's rate at stage j's link power P_kj and at the
+    balance RK4 predicts for that stage), so it is what the ride's integrator gives it."""
+    weights = np.asarray(STAGE_WEIGHTS)
+    out = np.empty(stage_power.shape[0] + 1)
+    out[0] = w = w_prime
+    for k, powers in enumerate(np.asarray(stage_power, float)):
+        # the stages are evaluated in order, each at its own link power
+        _, slopes = stages(
+            lambda b, at_stage: w_prime_rate(next(at_stage), b, critical_power, w_prime),
+            np.array(w), iter(powers), h,
+        )  # fmt: skip
+        w = w + h * float(weights @ np.asarray(slopes, float))
+        out[k + 1] = w
+    return out
+
+
+def _judged(settings: OcpSettings) -> tuple[riders.Rider, float, str]:
+    """The rider, grip and surface a run is judged against."""
+    rider = settings.rider or riders.rider(riders.MEASURED)
+    if settings.rider is not None and settings.grip is not None:
+        return rider, settings.grip, "the run's grip limit"
+    return rider, loss_presets.GRIP[JUDGED_SURFACE], JUDGED_SURFACE
+
+
+def _kw(watts: float) -> str:
+    return f"{watts / 1000:.1f} kW" if abs(watts) >= 1000 else f"{watts:.0f} W"
+
+
+#: One check's figures (summary.json) and the reasons it fails (the terminal's verdict).
+Check = tuple[dict[str, Any], list[str]]
+
+
+def _ground(normal: FloatArray, t: FloatArray) -> Check:
+    k = int(np.argmin(normal))
+    ok = bool(normal[k] >= -GROUND_SLACK)
+    why = [] if ok else [f"the ground pulls {-normal[k] / 1000:.1f} kN at t = {t[k]:.2f} s"]
+    return {"min_N": float(normal[k]), "t": float(t[k]), "ok": ok}, why
+
+
+def _power(power: FloatArray, t: FloatArray, rider: riders.Rider, who: str) -> Check:
+    k = int(np.argmax(power))
+    ok = bool(power[k] <= rider.peak_power * (1 + RELATIVE_SLACK))
+    why = [] if ok else [f"peak link power {_kw(power[k])} > {who} {_kw(rider.peak_power)}"]
+    return {"peak_W": float(power[k]), "t": float(t[k]), "limit_W": rider.peak_power,
+            "ok": ok}, why  # fmt: skip
+
+
+def _grip(grip: FloatArray, t: FloatArray, mu: float, surface: str) -> Check:
+    k = int(np.argmax(grip))
+    ok = bool(grip[k] <= mu * (1 + RELATIVE_SLACK))
+    why = [] if ok else [
+        f"the line needs grip {grip[k]:.2f} > {mu:.2f} ({surface}) at t = {t[k]:.2f} s"
+    ]  # fmt: skip
+    peak = float(grip[k]) if np.isfinite(grip[k]) else None
+    return {"max": peak, "t": float(t[k]), "limit": mu, "surface": surface, "ok": ok}, why
+
+
+def _force(force: FloatArray, v_link: FloatArray, t: FloatArray, rider: riders.Rider,
+           who: str) -> Check:  # fmt: skip
+    """The push within the force-velocity profile, the pull within the arms'."""
+    excess = force - rider.push_force * (1 - v_link / rider.push_speed)
+    k_push, k_pull = int(np.argmax(excess)), int(np.argmin(force))
+    push_ok = bool(excess[k_push] <= rider.push_force * RELATIVE_SLACK)
+    pull_ok = bool(force[k_pull] >= -rider.pull_force * (1 + RELATIVE_SLACK))
+    why = []
+    if not push_ok:
+        why.append(f"the push needs {excess[k_push]:.0f} N beyond {who} force-velocity "
+                   f"profile at t = {t[k_push]:.2f} s")  # fmt: skip
+    if not pull_ok:
+        why.append(f"the arms must pull {-force[k_pull]:.0f} N > {who} "
+                   f"{rider.pull_force:.0f} N at t = {t[k_pull]:.2f} s")  # fmt: skip
+    figures = {"push_excess_max_N": float(excess[k_push]), "push_t": float(t[k_push]),
+               "pull_max_N": float(-force[k_pull]), "pull_t": float(t[k_pull]),
+               "F0_N": rider.push_force, "v0_m_s": rider.push_speed,
+               "pull_limit_N": rider.pull_force, "ok": push_ok and pull_ok}  # fmt: skip
+    return figures, why
+
+
+def _reach(x: FloatArray, u: FloatArray, rider: riders.Rider, who: str) -> Check:
+    """l within the rider's range, l'' within the rider's bounds (grid values)."""
+    l = x[:, layout.STATE_L]
+    lo, hi = rider.l_bounds
+    u_lo, u_hi = (b * (1 + RELATIVE_SLACK) for b in rider.u_bounds)
+    reach_ok = bool(l.min() >= lo - 1e-9 and l.max() <= hi + 1e-9)
+    quick_ok = bool(u.min() >= u_lo - 1e-9 and u.max() <= u_hi + 1e-9)
+    why = []
+    if not reach_ok:
+        why.append(f"l spans {l.min():.3f}-{l.max():.3f} m, beyond {who} reach "
+                   f"{lo:.3f}-{hi:.3f} m")  # fmt: skip
+    if not quick_ok:
+        why.append(f"l'' spans {u.min():.1f} to {u.max():.1f} m/s^2, beyond {who} "
+                   f"{rider.u_bounds[0]:.1f} to {rider.u_bounds[1]:.1f}")  # fmt: skip
+    figures = {"l_min_m": float(l.min()), "l_max_m": float(l.max()), "l_bounds": [lo, hi],
+               "u_min": float(u.min()), "u_max": float(u.max()),
+               "u_bounds": list(rider.u_bounds), "ok": reach_ok and quick_ok}  # fmt: skip
+    return figures, why
+
+
+def _w_prime(stage_power: FloatArray, t: FloatArray, rider: riders.Rider, who: str) -> Check:
+    h = float(t[1] - t[0]) if t.size > 1 else 0.0
+    balance = w_prime_balance(stage_power, h, rider.critical_power, rider.w_prime)
+    k = int(np.argmin(balance))
+    ok = bool(balance[k] >= 0)
+    why = [] if ok else [
+        f"W' runs out at t = {t[int(np.argmax(balance < 0))]:.2f} s ({who} "
+        f"{rider.w_prime / 1000:.1f} kJ above CP {rider.critical_power:.0f} W)"
+    ]  # fmt: skip
+    return {"min_J": float(balance[k]), "t": float(t[k]), "end_J": float(balance[-1]),
+            "W_prime_J": rider.w_prime, "CP_W": rider.critical_power, "ok": ok}, why  # fmt: skip
+
+
+def judge(d: Derived, settings: OcpSettings, x: FloatArray, u: FloatArray) -> dict[str, Any]:
+    """summary.json's ``rideable`` of one run (states x on the grid, inputs u per interval):
+    each check's figures, and the reasons of a ``no``."""
+    rider, mu, surface = _judged(settings)
+    who = f"the {rider.name} rider's"
+    c, s = d.contact, d.stage_contact
+
+    def everywhere(name: str) -> FloatArray:  # the grid points, then the stages
+        return np.concatenate([np.ravel(getattr(c, name)), np.ravel(getattr(s, name))])
+
+    t = np.concatenate([d.t, d.stage_t.ravel()])
+    normal = everywhere("normal")
+    checks = {
+        "ground": _ground(normal, t),
+        "power": _power(everywhere("power_link"), t, rider, who),
+        "grip": _grip(np.where(normal > 0, everywhere("grip"), -np.inf), t, mu, surface),
+        "force": _force(everywhere("force_link"), everywhere("rate_link"), t, rider, who),
+        "reach": _reach(x, u, rider, who),
+        "w_prime": _w_prime(s.power_link, d.t, rider, who),
+    }
+    reasons = [why for _, whys in checks.values() for why in whys]
+    model = "the run's" if settings.rider is not None else "ideal run, judged as realistic"
+    return {
+        "verdict": "yes" if not reasons else "no",
+        "reasons": reasons,
+        "judged_against": {"rider": rider.name, "surface": surface, "model": model},
+        **{name: figures for name, (figures, _) in checks.items()},
+    }
+
+
+def line(rideable: dict[str, Any]) -> str:
+    """The terminal's verdict: ``rideable: yes`` or ``not rideable: <reasons>``."""
+    if rideable["verdict"] == "yes":
+        return "rideable: yes"
+    return "not rideable: " + "; ".join(rideable["reasons"])

@@ -1,0 +1,259 @@
+"""The human rider on real ground: presets, the model's defaults, the rider's limits in the NLP
+and the verdict of every result (pumptrack.riders, model_defaults, path_constraints, rideable)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from pumptrack import derived, model_defaults, ocp, riders, shooting, solve, tracks
+from pumptrack.integrator import STAGE_OFFSETS
+from pumptrack.nlp import OcpResult
+from pumptrack.problem import OcpSettings
+from pumptrack.rideable import judge, w_prime_balance, w_prime_rate
+
+
+@pytest.mark.parametrize("name", riders.preset_names())
+def test_every_preset_loads_with_a_source_for_every_value(name: str) -> None:
+    r = riders.rider(name)
+    assert r.critical_power < r.peak_power and r.pull_force < r.push_force
+    assert 0 < r.l_bounds[0] < r.l_bounds[1] < r.height / 2
+    assert r.u_bounds[0] < 0 < r.u_bounds[1]
+    for key in ("mass", "l_bounds", "u_bounds", "push_force", "push_speed", "pull_force",
+                "peak_power", "critical_power", "w_prime"):  # fmt: skip
+        assert r.sources[key], key
+    assert riders.Rider.from_dict(json.loads(json.dumps(r.as_dict()))) == r
+
+
+def test_the_paper_preset_is_the_paper_rider_and_the_others_scale() -> None:
+    paper, trained, elite = (riders.rider(n) for n in ("paper", "trained", "elite"))
+    assert paper.l_bounds == OcpSettings().l_bounds and paper.u_bounds == OcpSettings().u_bounds
+    assert paper.mass == 80.0
+    # reach with height from the paper's 1.80 m; l'' with force per kg against the trained
+    assert trained.l_bounds[1] == pytest.approx(paper.l_bounds[1] * 1.78 / 1.80, rel=1e-12)
+    assert elite.u_bounds[1] == pytest.approx(paper.u_bounds[1] * 40 / 34, rel=1e-12)
+    assert elite.peak_power == pytest.approx(20.0 * 75.0)
+
+
+def test_a_heavier_rider_is_stronger_and_reaches_further() -> None:
+    trained = riders.rider("trained")
+    heavy = riders.for_mass(trained, 100.0)
+    k = 100.0 / trained.mass
+    assert heavy.peak_power == pytest.approx(trained.peak_power * k)
+    assert heavy.w_prime == pytest.approx(trained.w_prime * k)
+    assert heavy.l_bounds[1] == pytest.approx(trained.l_bounds[1] * k ** (1 / 3))
+    assert heavy.push_speed == trained.push_speed and heavy.u_bounds == trained.u_bounds
+    # a measured reach stays the measured rider's
+    paper = riders.rider("paper")
+    assert riders.for_mass(paper, 60.0).l_bounds == paper.l_bounds
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("mass = -70", "mass = -70 kg is outside"),
+        ("mass = 7000", "mass = 7000 kg is outside"),
+        ("CP_per_kg = 'high'", "CP_per_kg must be a finite number"),
+        ("l_bounds = [0.6, 0.3]", "l_bounds must be two increasing"),
+        ("P_peak_per_kg = 3.0\nCP_per_kg = 3.5", "critical power must lie below the peak"),
+        ("strength = 3", "unknown key 'strength'"),
+        ("base = 'pro'", "unknown base 'pro'"),
+        ("mass = ", "not TOML"),
+    ],
+)
+def test_a_bad_rider_file_is_one_line_naming_the_value(tmp_path, capsys, text, message) -> None:
+    path = tmp_path / "me.toml"
+    path.write_text(text + "\n")
+    with pytest.raises(riders.RiderError, match=message.replace("[", r"\[")):
+        riders.rider(file=path)
+    status = solve.main(["--quiet", "--no-figures", "--track", "rollers", "--rider-file",
+                         str(path), "--out", str(tmp_path / "out")])  # fmt: skip
+    err = capsys.readouterr().err
+    assert status == 2 and err.count("\n") == 1 and "Traceback" not in err
+    assert message.split(" ")[0] in err
+
+
+def test_a_rider_file_overrides_its_base_and_says_so(tmp_path) -> None:
+    path = tmp_path / "anna.toml"
+    path.write_text("base = 'elite'\nmass = 62.0\nheight = 1.66\nCP_per_kg = 4.0\n")
+    anna = riders.rider(file=path)
+    elite = riders.rider("elite")
+    assert anna.mass == 62.0 and anna.critical_power == pytest.approx(4.0 * 62.0)
+    assert anna.peak_power == pytest.approx(elite.peak_power / 75.0 * 62.0)
+    assert anna.l_bounds[1] == pytest.approx(riders.rider("paper").l_bounds[1] * 1.66 / 1.80)
+    assert anna.sources["critical_power"] == str(path)
+    assert anna.sources["peak_power"] == "preset elite"
+
+
+def test_the_model_is_realistic_except_on_the_paper_track() -> None:
+    rollers, paper = tracks.load("rollers"), tracks.load("paper")
+    real = model_defaults.resolve({}, rollers)
+    trained = riders.rider("trained")
+    assert real.name == "realistic" and real.surface == "asphalt" and real.rider == trained
+    assert real.values["no_lift_off"] == 0.0 and real.values["grip"] == 0.8
+    assert real.values["losses"] == "asphalt" and real.values["m_r"] == trained.mass
+    assert real.values["max_power"] == trained.peak_power
+    assert real.sources["grip"].startswith("surface asphalt")
+    # a value given is the user's, and says so
+    given = model_defaults.resolve({"max_power": 900.0, "c_rr": 0.01}, rollers)
+    assert "max_power" not in given.values and given.sources["max_power"] == "given"
+    assert "losses" not in given.values  # the surface's losses stand aside for the given ones
+    assert model_defaults.resolve({}, paper).name == "ideal"
+    assert model_defaults.resolve({"rider": "elite"}, paper).name == "realistic"
+    assert model_defaults.resolve({"ideal": True}, rollers).values == {}
+    with pytest.raises(ValueError, match="--ideal has no rider and no surface: drop --surface"):
+        model_defaults.resolve({"ideal": True, "surface": "dirt"}, rollers)
+
+
+def test_a_heavier_rider_option_rescales_the_preset() -> None:
+    model = model_defaults.resolve({"m_r": 90.0}, tracks.load("rollers"))
+    assert model.rider is not None and model.rider.mass == 90.0
+    assert model.values["max_power"] == pytest.approx(15.0 * 90.0)
+    assert "m_r" not in model.values  # given
+
+
+# --- the W' balance --------------------------------------------------------------------------
+
+CP, W_PRIME = 262.5, 15_000.0
+
+
+def _stage_powers(power, h: float, n: int) -> np.ndarray:
+    t = h * np.arange(n)
+    return power(t[:, None] + h * np.asarray(STAGE_OFFSETS)[None, :])
+
+
+def test_w_prime_spent_above_cp_is_the_work_above_cp() -> None:
+    """Above CP the balance falls by the work done above CP (closed form)."""
+    a, b, w = 300.0, 200.0, 2 * math.pi / 1.5
+    h, n = 0.01, 300
+    power = lambda t: CP + a + b * np.sin(w * t)  # noqa: E731 - never below CP
+    balance = w_prime_balance(_stage_powers(power, h, n), h, CP, W_PRIME)
+    t = h * np.arange(n + 1)
+    exact = W_PRIME - a * t - b * (1 - np.cos(w * t)) / w
+    np.testing.assert_allclose(balance, exact, rtol=0, atol=1e-6)
+
+
+def test_w_prime_recovers_exponentially_below_cp() -> None:
+    """Below CP at constant power the deficit decays as exp(-(CP - P) t / W') (closed form)."""
+    h, n, p = 0.05, 400, 100.0
+    spent = np.full((n, 4), p)
+    start = 5_000.0
+    balance = w_prime_balance(spent, h, CP, W_PRIME)  # from full: stays full
+    np.testing.assert_allclose(balance, W_PRIME)
+    # from a deficit: the recurrence's W_0 is W'; shift by spending first, then recover
+    burst = int(round(start / (1000.0 - CP) / h))
+    powers = np.vstack([np.full((burst, 4), 1000.0), spent])
+    balance = w_prime_balance(powers, h, CP, W_PRIME)
+    deficit = W_PRIME - balance[burst:]
+    t = h * np.arange(n + 1)
+    np.testing.assert_allclose(deficit, deficit[0] * np.exp(-(CP - p) * t / W_PRIME), rtol=1e-9)
+
+
+@pytest.mark.parametrize("n", [200, 400])
+def test_w_prime_balance_against_an_independent_integration(n: int) -> None:
+    """Across CP and back (Skiba's switch) against SciPy's adaptive integration of the ODE."""
+    T = 6.0
+    h = T / n
+    power = lambda t: 400.0 + 600.0 * np.sin(2 * np.pi * t / 3.0)  # noqa: E731
+    balance = w_prime_balance(_stage_powers(power, h, n), h, CP, W_PRIME)
+    ref = solve_ivp(
+        lambda t, y: [float(w_prime_rate(power(t), y[0], CP, W_PRIME))],
+        (0.0, T), [W_PRIME], t_eval=h * np.arange(n + 1), rtol=1e-12, atol=1e-9, max_step=h / 4,
+    ).y[0]  # fmt: skip
+    assert np.max(np.abs(balance - ref)) < 0.05  # J, of a 1.6 kJ swing: the kink at CP
+    assert balance.min() < W_PRIME - 1_000.0  # the ride spends W' and recovers part of it
+
+
+# --- the rider's limits in the NLP -----------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def free() -> OcpResult:
+    """The paper's optimum without limits."""
+    return ocp.solve(OcpSettings())
+
+
+@pytest.fixture(scope="module")
+def free_rollers() -> OcpResult:
+    """The rollers' distance optimum without limits: the ground and the arms pull."""
+    return ocp.solve(OcpSettings(track=tracks.load("rollers")))
+
+
+def _stages(result: OcpResult) -> derived.Derived:
+    s = result.settings
+    return derived.evaluate(result.t, result.x, result.u, s.h, s.params, s.track)
+
+
+def _path_multipliers(result: OcpResult) -> np.ndarray:
+    """The multipliers of the one limit's rows, (N, 4): interval by interval, stage by stage."""
+    nlp = ocp.build_nlp(result.settings)
+    assert result.lam_g is not None
+    return result.lam_g[nlp.row_kinds == shooting.PATH].reshape(result.settings.N, 4)
+
+
+@pytest.mark.parametrize("limit", ["push", "pull"])
+def test_the_rider_force_limits_hold_at_every_stage_and_bind(
+    free, free_rollers, limit: str
+) -> None:
+    free = free if limit == "push" else free_rollers  # the paper's rider never pulls
+    fs = _stages(free).stage_contact
+    if limit == "push":
+        v0 = 3.2
+        need = fs.force_link + fs.force_link.max() / v0 * fs.rate_link  # F0 the free ride needs
+        F0 = 0.8 * float(need.max())
+        settings = OcpSettings(push_force=F0, push_speed=v0)
+    else:
+        pull = 0.6 * float(-fs.force_link.min())
+        settings = OcpSettings(track=free.settings.track, pull_force=pull)
+    result = ocp.solve(settings)
+    assert result.success and result.max_path_violation < 1e-8
+    s = _stages(result).stage_contact
+    if limit == "push":
+        slack = F0 - (s.force_link + F0 / v0 * s.rate_link)  # >= 0 everywhere
+        free_slack = F0 - (fs.force_link + F0 / v0 * fs.rate_link)
+        scale = F0
+    else:
+        slack, free_slack, scale = s.force_link + pull, fs.force_link + pull, pull
+    assert free_slack.min() < -0.1 * scale  # the free optimum breaks the limit
+    assert slack.min() >= -1e-8 * scale  # the limited one holds it at every stage
+    lam = np.abs(_path_multipliers(result))
+    binding, loose = slack <= 1e-6 * scale, slack > 1e-2 * scale
+    assert binding.any() and lam[binding].max() > 1e-3  # active where it binds
+    assert lam[loose].max() < 1e-6 * lam.max()  # complementarity: no force where it is loose
+    assert result.x[-1, 0] < free.x[-1, 0]  # and it costs distance
+
+
+def test_an_ideal_ride_is_judged_as_a_rider_would_ride_it(free) -> None:
+    verdict = judge(_stages(free), free.settings, free.x, free.u)
+    assert verdict["verdict"] == "no" and verdict["judged_against"]["rider"] == "paper"
+    assert not verdict["power"]["ok"] and verdict["power"]["peak_W"] > 5_000.0
+    assert any("peak link power" in r for r in verdict["reasons"])
+    assert verdict["reach"]["ok"]  # the paper's bounds are the paper rider's
+
+
+@pytest.mark.slow  # 460 IPOPT iterations, about 20 s: the grip cone at N = 0 (issue 23)
+def test_a_realistic_command_line_run_is_rideable_and_says_where_values_came_from(
+    tmp_path: Path, capsys
+) -> None:
+    out = tmp_path / "real"
+    argv = ["--track", "rollers", "--objective", "distance", "--T", "1.5",
+            "--no-figures", "--out", str(out)]  # fmt: skip
+    assert solve.main(argv) == 0
+    said = capsys.readouterr().out.strip().splitlines()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["model"]["name"] == "realistic" and summary["model"]["rider"] == "trained"
+    assert summary["model"]["sources"]["max_power"].startswith("rider trained")
+    assert summary["settings"]["max_power"] == pytest.approx(1125.0)
+    assert summary["settings"]["min_normal_force"] == 0.0
+    rideable = summary["rideable"]
+    assert rideable["verdict"] == "yes", rideable["reasons"]
+    assert rideable["power"]["peak_W"] <= 1125.0 * (1 + 1e-6)
+    assert rideable["ground"]["min_N"] >= -1.0
+    assert said[-1] == "rideable: yes"
+    for run in summary["passive"].values():
+        assert run["rideable"]["verdict"] in ("yes", "no")
