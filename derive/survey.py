@@ -63,8 +63,8 @@ T = 6.0
 h = 0.01
 x0 = [0.0, 7.2, "l_mid", 0.0]
 q = [-65.0, -65.0, 0.0, 0.0]
-l_bounds = [0.278028432325324, 0.595589962783839]
-u_bounds = [-8.66483516272901, 30.1478116762068]
+# The link range and l'' bounds are the rider's (pumptrack/data/riders.toml), not the track's:
+# the realistic model takes the rider's, --ideal the paper's measured rider's.
 '''
 
 

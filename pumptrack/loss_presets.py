@@ -39,6 +39,8 @@ PRESETS: dict[str, dict[str, float]] = {
 GRIP: dict[str, float] = {"asphalt": 0.8, "dirt": 0.6}
 #: The surfaces (the presets with a grip).
 SURFACES = tuple(GRIP)
+#: The surface of a realistic run on a track whose [defaults] name none.
+DEFAULT_SURFACE = "asphalt"
 
 
 def preset(name: str) -> dict[str, float]:

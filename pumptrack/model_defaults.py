@@ -22,11 +22,9 @@ from typing import Any
 
 from pumptrack import loss_presets, riders
 from pumptrack.tracks import Track
+from pumptrack.tracks.spec import MODELS
 
-REALISTIC, IDEAL = "realistic", "ideal"
-MODELS = (REALISTIC, IDEAL)
-#: The surface of a realistic run on a track whose [defaults] name none.
-DEFAULT_SURFACE = "asphalt"
+REALISTIC, IDEAL = MODELS
 #: The options that ask for the realistic model on a track that declares the ideal one.
 ASKS_REALISTIC = ("rider", "rider_file", "surface")
 #: The loss options a surface's preset stands for (given, the surface's losses are not used).
@@ -85,7 +83,8 @@ def resolve(opts: dict[str, Any], track: Track) -> Model:
             named = ", ".join(f"--{k.replace('_', '-')}" for k in ASKS_REALISTIC if k in given)
             raise ValueError(f"--ideal has no rider and no surface: drop {named} or --ideal")
         return Model(IDEAL, None, None, sources)
-    surface = opts.get("surface") or track.defaults_raw().get("surface") or DEFAULT_SURFACE
+    declared_surface = track.defaults_raw().get("surface")
+    surface = opts.get("surface") or declared_surface or loss_presets.DEFAULT_SURFACE
     if surface not in loss_presets.GRIP:
         raise ValueError(
             f"unknown surface {surface!r} (surfaces: {', '.join(loss_presets.SURFACES)})"

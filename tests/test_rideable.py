@@ -16,6 +16,7 @@ from pumptrack.integrator import STAGE_OFFSETS
 from pumptrack.nlp import OcpResult
 from pumptrack.problem import OcpSettings
 from pumptrack.rideable import judge, w_prime_balance, w_prime_rate
+from pumptrack.tracks.__main__ import show
 
 
 @pytest.mark.parametrize("name", riders.preset_names())
@@ -257,3 +258,26 @@ def test_a_realistic_command_line_run_is_rideable_and_says_where_values_came_fro
     assert said[-1] == "rideable: yes"
     for run in summary["passive"].values():
         assert run["rideable"]["verdict"] in ("yes", "no")
+
+
+def test_tracks_show_says_which_model_a_solve_gets() -> None:
+    rollers = show("rollers")
+    assert "model: realistic" in rollers and "surface: asphalt (the default" in rollers
+    assert "rider: trained" in rollers and "peak 1125 W" in rollers
+    assert "l_bounds" not in rollers  # the reach is the rider's, not the track's
+    assert "model: ideal (the track file's" in show("paper")
+
+
+@pytest.mark.parametrize(
+    ("line", "message"),
+    [('surface = "ice"', "defaults.surface"), ('model = "sporty"', "defaults.model"),
+     ("surface = 3", "defaults.surface")],  # fmt: skip
+)
+def test_a_track_files_model_and_surface_are_checked(tmp_path, capsys, line, message) -> None:
+    text = (Path(__file__).parents[1] / "examples" / "a_track_of_your_own.toml").read_text()
+    path = tmp_path / "mine.toml"
+    path.write_text(text.replace("[defaults]", f"[defaults]\n{line}", 1))
+    status = solve.main(["--quiet", "--no-figures", "--track", str(path), "--out",
+                         str(tmp_path / "out")])  # fmt: skip
+    err = capsys.readouterr().err
+    assert status == 2 and err.count("\n") == 1 and message in err

@@ -1,8 +1,9 @@
 """``python -m pumptrack.tracks list | show NAME|FILE``: the built-in tracks, or one described.
 
 ``show`` loads the track (checks its geometry, builds its jet on first use) and prints its keys,
-parameters with units, defaults and measured facts: lap or length in s, path length [m],
-height range [m]. Exit status 2 on a bad name or file, with one line saying why.
+parameters with units, defaults, the model a solve on it uses unless told (realistic or ideal,
+with the surface and the rider's limits) and measured facts: lap or length in s, path length
+[m], height range [m]. Exit status 2 on a bad name or file, with one line saying why.
 """
 
 from __future__ import annotations
@@ -12,7 +13,8 @@ import sys
 
 import numpy as np
 
-from pumptrack import layout, tracks
+from pumptrack import layout, loss_presets, riders, tracks
+from pumptrack.tracks.spec import MODELS
 
 
 def _facts(track: tracks.Track) -> list[str]:
@@ -25,6 +27,28 @@ def _facts(track: tracks.Track) -> list[str]:
     return [
         f"path length over {'one lap' if track.closed else 'the length'}: {length:.3f} m",
         f"height: {z.min():.3f} to {z.max():.3f} m",
+    ]
+
+
+def _model(track: tracks.Track) -> list[str]:
+    """The model a solve on this track uses unless told (pumptrack.model_defaults)."""
+    declared = track.defaults_raw()
+    if declared.get("model", MODELS[0]) != MODELS[0]:
+        return [f"model: {declared['model']} (the track file's; --rider or --surface ask for "
+                "the realistic one): the ground may pull, no losses, no human limits"]  # fmt: skip
+    surface = declared.get("surface", loss_presets.DEFAULT_SURFACE)
+    where = "the track file's" if "surface" in declared else "the default"
+    losses = loss_presets.PRESETS.get(surface, {})
+    r = riders.rider(riders.DEFAULT)
+    return [
+        f"model: {MODELS[0]} (--ideal for the paper's): the ground only pushes (N >= 0)",
+        f"  surface: {surface} ({where}; --surface): grip mu = "
+        f"{loss_presets.GRIP.get(surface, float('nan')):g}, c_rr = {losses.get('c_rr', 0):g}, "
+        f"CdA = {losses.get('CdA', 0):g} m^2",
+        f"  rider: {r.name} (--rider, --rider-file): {r.mass:g} kg, l {r.l_bounds[0]:.3f}-"
+        f"{r.l_bounds[1]:.3f} m, l'' {r.u_bounds[0]:.1f} to {r.u_bounds[1]:.1f} m/s^2, "
+        f"peak {r.peak_power:.0f} W, push {r.push_force:.0f} N to 0 at {r.push_speed:g} m/s, "
+        f"pull {r.pull_force:.0f} N, CP {r.critical_power:.0f} W, W' {r.w_prime / 1000:g} kJ",
     ]
 
 
@@ -47,7 +71,7 @@ def show(name: str) -> str:
     if spec.defaults:
         lines.append("defaults:")
         lines += [f"  {k} = {v}" for k, v in spec.defaults.items()]
-    return "\n".join(lines)
+    return "\n".join([*lines, *_model(track)])
 
 
 def main(argv: list[str] | None = None) -> int:

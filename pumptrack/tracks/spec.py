@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from pumptrack import loss_presets
 from pumptrack.tracks.expressions import CONSTANT_NAMES, FUNCTION_NAMES
 
 MAX_FILE_BYTES = 1_000_000
@@ -36,6 +37,9 @@ RIDER_MODELS = ("normal", "vertical", "samples")
 DEFAULT_KEYS = ("T", "h", "x0", "q", "l_bounds", "u_bounds", "model", "surface")
 #: [defaults] keys that name something (pumptrack.model_defaults checks the names they give).
 DEFAULT_NAMES = ("model", "surface")
+#: The models a track's [defaults] may declare (pumptrack.model_defaults: what each means);
+#: a track that declares none has the first.
+MODELS = ("realistic", "ideal")
 KEYS = (
     "name", "description", "coordinate", "closed", "lap", "length", *GEOMETRIES,
     "surface_coordinate", "path", "bank", "harmonics", "rider", "flip_normal",
@@ -263,8 +267,11 @@ def read(path: Path, source: str | None = None) -> TrackSpec:
     for key in DEFAULT_NAMES:
         if key in defaults and not isinstance(defaults[key], str):
             raise _fail(source, f"defaults.{key}", f"must be a name, got {defaults[key]!r}")
-    if defaults.get("model", "realistic") not in ("realistic", "ideal"):
-        raise _fail(source, "defaults.model", "must be 'realistic' or 'ideal'")
+    if defaults.get("surface", loss_presets.DEFAULT_SURFACE) not in loss_presets.SURFACES:
+        surfaces = ", ".join(loss_presets.SURFACES)
+        raise _fail(source, "defaults.surface", f"must be one of {surfaces}")
+    if defaults.get("model", MODELS[0]) not in MODELS:
+        raise _fail(source, "defaults.model", f"must be one of {', '.join(MODELS)}")
     digest = hashlib.sha256(json.dumps(data, sort_keys=True).encode() + b"\0" + extra).hexdigest()
     return TrackSpec(
         source=source,
