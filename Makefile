@@ -47,7 +47,7 @@ docs:
 	$(PYTHON) -m pumptrack.view.browser docs/results/ride.html docs/viewer.png
 	rm -f docs/results/*.svg docs/results/trajectory.csv docs/results/warm_start.json docs/results/ride.html
 	$(PYTHON) -m pumptrack.report docs/results
-	$(PYTHON) -m pumptrack.solve --quiet --track oval --out docs/tracks/oval
+	$(PYTHON) -m pumptrack.solve --quiet --track oval --ideal --out docs/tracks/oval
 	rm -f docs/tracks/oval/*.svg docs/tracks/oval/trajectory.csv docs/tracks/oval/warm_start.json docs/tracks/oval/ride.html
 	$(PYTHON) -m pumptrack.report docs/tracks/oval
 	$(MAKE) docs-periodic
@@ -59,7 +59,7 @@ docs:
 # A steady lap of the oval with asphalt losses at a mean positive link power of 150 W (README,
 # Periodic); also run alone.
 docs-periodic:
-	$(PYTHON) -m pumptrack.solve --quiet --track oval --losses asphalt --power 150 --out docs/tracks/oval/periodic
+	$(PYTHON) -m pumptrack.solve --quiet --track oval --ideal --losses asphalt --power 150 --out docs/tracks/oval/periodic
 	rm -f docs/tracks/oval/periodic/*.svg docs/tracks/oval/periodic/trajectory.csv docs/tracks/oval/periodic/warm_start.json docs/tracks/oval/periodic/ride.html
 	$(PYTHON) -m pumptrack.report docs/tracks/oval/periodic
 
