@@ -74,7 +74,8 @@ def rideable_section(summary: dict, names: list[str], figure: FigureEmbed) -> st
         "riders: Rylands et al., JEPonline 16(3), 2013); the link work over the run is "
         f"{r['work_link_J']:.0f} J, the work of the internal force pair "
         f"{r['work_internal_J']:.0f} J (the difference is the ground's work along the imposed "
-        f"path). {losses_sentence(summary)} {limits_sentence(summary)}\n\n"
+        f"path). {losses_sentence(summary)} {limits_sentence(summary)} "
+        f"{verdict_sentence(summary)}\n\n"
         + figure("contact", names)
     )
 
@@ -82,6 +83,32 @@ def rideable_section(summary: dict, names: list[str], figure: FigureEmbed) -> st
 def _lossy(summary: dict) -> bool:
     """True when the run's model has rolling resistance or air drag."""
     return Params(**summary["settings"]["params"]).has_losses
+
+
+#: summary.json's rideable checks whose limits may bind, with how the report names them.
+BINDING = (("ground", "binds", "N >= 0"), ("grip", "binds", "the grip"),
+           ("power", "binds", "the peak power"), ("force", "push_binds", "the force-velocity push"),
+           ("force", "pull_binds", "the arms' pull"))  # fmt: skip
+
+
+def verdict_sentence(summary: dict) -> str:
+    """Whether the optimum can be ridden (summary.json's rideable), against whom, and where
+    the rider's and the ground's limits bind."""
+    r = summary.get("rideable")
+    if r is None:
+        return ""
+    who = r["judged_against"]
+    head = (
+        f"Judged against the {who['rider']} rider on {who['surface']}: "
+        + ("rideable." if r["verdict"] == "yes" else f"not rideable: {'; '.join(r['reasons'])}.")
+    )
+    binds = [
+        f"{name} at {b['share']:.0%} of the points (t = {b['t_first']:.2f} to {b['t_last']:.2f} s)"
+        for check, key, name in BINDING
+        for b in [r.get(check, {}).get(key)]
+        if b and b["share"] > 0
+    ]
+    return head + (f" At their limit: {', '.join(binds)}." if binds else "")
 
 
 def losses_sentence(summary: dict) -> str:
@@ -104,10 +131,13 @@ def limits_sentence(summary: dict) -> str:
             ("min_normal_force", "N >= {:g} N"),
             ("grip", "grip <= {:g}"),
             ("max_power", "P_link <= {:g} W"),
+            ("pull_force", "F_link >= -{:g} N"),
         )
         if s.get(key) is not None
         for text in [text.format(s[key])]
     ]
+    if s.get("push_force") is not None:
+        on.append(f"F_link <= {s['push_force']:g} N (1 - l' / {s['push_speed']:g} m/s)")
     if not on:
         return "The OCP had no contact or power limits."
     return (

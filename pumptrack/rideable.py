@@ -84,21 +84,33 @@ def _kw(watts: float) -> str:
 
 #: One check's figures (summary.json) and the reasons it fails (the terminal's verdict).
 Check = tuple[dict[str, Any], list[str]]
+#: How close to its limit a value counts as at it (relative to the limit's scale).
+AT_LIMIT = 1e-4
+
+
+def binding(gap: FloatArray, t: FloatArray, scale: float) -> dict[str, Any]:
+    """Where a limit binds: the share of grid points and stages whose ``gap`` (limit minus
+    value, >= 0 where it holds) is within AT_LIMIT of the scale, and the first and last time."""
+    at = np.abs(gap) <= AT_LIMIT * scale
+    if not at.any():
+        return {"share": 0.0, "t_first": None, "t_last": None}
+    return {"share": float(at.mean()), "t_first": float(t[at].min()), "t_last": float(t[at].max())}
 
 
 def _ground(normal: FloatArray, t: FloatArray) -> Check:
     k = int(np.argmin(normal))
     ok = bool(normal[k] >= -GROUND_SLACK)
     why = [] if ok else [f"the ground pulls {-normal[k] / 1000:.1f} kN at t = {t[k]:.2f} s"]
-    return {"min_N": float(normal[k]), "t": float(t[k]), "ok": ok}, why
+    return {"min_N": float(normal[k]), "t": float(t[k]), "ok": ok,
+            "binds": binding(normal, t, GROUND_SLACK / AT_LIMIT)}, why  # fmt: skip
 
 
 def _power(power: FloatArray, t: FloatArray, rider: riders.Rider, who: str) -> Check:
     k = int(np.argmax(power))
     ok = bool(power[k] <= rider.peak_power * (1 + RELATIVE_SLACK))
     why = [] if ok else [f"peak link power {_kw(power[k])} > {who} {_kw(rider.peak_power)}"]
-    return {"peak_W": float(power[k]), "t": float(t[k]), "limit_W": rider.peak_power,
-            "ok": ok}, why  # fmt: skip
+    return {"peak_W": float(power[k]), "t": float(t[k]), "limit_W": rider.peak_power, "ok": ok,
+            "binds": binding(rider.peak_power - power, t, rider.peak_power)}, why  # fmt: skip
 
 
 def _grip(grip: FloatArray, t: FloatArray, mu: float, surface: str) -> Check:
@@ -108,7 +120,8 @@ def _grip(grip: FloatArray, t: FloatArray, mu: float, surface: str) -> Check:
         f"the line needs grip {grip[k]:.2f} > {mu:.2f} ({surface}) at t = {t[k]:.2f} s"
     ]  # fmt: skip
     peak = float(grip[k]) if np.isfinite(grip[k]) else None
-    return {"max": peak, "t": float(t[k]), "limit": mu, "surface": surface, "ok": ok}, why
+    return {"max": peak, "t": float(t[k]), "limit": mu, "surface": surface, "ok": ok,
+            "binds": binding(mu - grip, t, mu)}, why  # fmt: skip
 
 
 def _force(force: FloatArray, v_link: FloatArray, t: FloatArray, rider: riders.Rider,
@@ -128,7 +141,9 @@ def _force(force: FloatArray, v_link: FloatArray, t: FloatArray, rider: riders.R
     figures = {"push_excess_max_N": float(excess[k_push]), "push_t": float(t[k_push]),
                "pull_max_N": float(-force[k_pull]), "pull_t": float(t[k_pull]),
                "F0_N": rider.push_force, "v0_m_s": rider.push_speed,
-               "pull_limit_N": rider.pull_force, "ok": push_ok and pull_ok}  # fmt: skip
+               "pull_limit_N": rider.pull_force, "ok": push_ok and pull_ok,
+               "push_binds": binding(-excess, t, rider.push_force),
+               "pull_binds": binding(force + rider.pull_force, t, rider.push_force)}  # fmt: skip
     return figures, why
 
 

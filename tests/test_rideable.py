@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from pumptrack import derived, model_defaults, ocp, riders, shooting, solve, tracks
+from pumptrack import derived, model_defaults, ocp, report_text, riders, shooting, solve, tracks
 from pumptrack.integrator import STAGE_OFFSETS
 from pumptrack.nlp import OcpResult
 from pumptrack.problem import OcpSettings
@@ -258,6 +258,19 @@ def test_a_realistic_command_line_run_is_rideable_and_says_where_values_came_fro
     assert said[-1] == "rideable: yes"
     for run in summary["passive"].values():
         assert run["rideable"]["verdict"] in ("yes", "no")
+
+
+def test_the_report_says_where_the_riders_limits_bind() -> None:
+    paper = riders.rider("paper")
+    result = ocp.solve(OcpSettings(rider=paper, max_power=paper.peak_power))
+    assert result.success
+    verdict = judge(_stages(result), result.settings, result.x, result.u)
+    binds = verdict["power"]["binds"]
+    assert verdict["power"]["ok"] and 0 < binds["share"] < 1
+    assert 0 <= binds["t_first"] < binds["t_last"] <= result.T
+    said = report_text.verdict_sentence({"rideable": verdict})
+    assert said.startswith("Judged against the paper rider on asphalt")
+    assert "the peak power at" in said
 
 
 def test_tracks_show_says_which_model_a_solve_gets() -> None:
