@@ -20,6 +20,10 @@ class PathLimits:
     push_force: float | None = None
     push_speed: float | None = None
     pull_force: float | None = None  #: F_link >= -pull [N]: the arms pulling the bike up
+    #: the critical-power model (pumptrack.fatigue): CP [W] and W' [J], both or neither; the
+    #: W' balance is a state of the NLP, held within [0, W']
+    critical_power: float | None = None
+    w_prime: float | None = None
 
     def __post_init__(self) -> None:
         checks = (
@@ -29,6 +33,8 @@ class PathLimits:
             ("push_force", "N", lambda v: v > 0, "positive"),
             ("push_speed", "m/s", lambda v: v > 0, "positive"),
             ("pull_force", "N", lambda v: v >= 0, "zero or positive"),
+            ("critical_power", "W", lambda v: v > 0, "positive"),
+            ("w_prime", "J", lambda v: v > 0, "positive"),
         )
         for name, unit, ok, what in checks:
             value = getattr(self, name)
@@ -43,14 +49,21 @@ class PathLimits:
             raise ValueError(
                 "the force-velocity limit needs both push_force F0 [N] and push_speed v0 [m/s]"
             )
+        if (self.critical_power is None) != (self.w_prime is None):
+            raise ValueError("the W' balance needs both critical_power [W] and w_prime [J]")
 
     @property
     def active(self) -> bool:
         return any(
             v is not None
             for v in (self.min_normal_force, self.grip, self.max_power, self.push_force,
-                      self.pull_force)
+                      self.pull_force, self.w_prime)
         )  # fmt: skip
+
+    @property
+    def fatigue(self) -> bool:
+        """True when the W' balance is a state of the NLP."""
+        return self.w_prime is not None
 
     @property
     def normal_floor(self) -> float | None:

@@ -216,6 +216,8 @@ def build(
 ) -> JumpNlp:
     """The multi-phase NLP of min-time ``settings`` over the phase sequence ``plan``;
     ``options``: IPOPT options merged into the settings' ones."""
+    if settings.limits.fatigue:
+        raise ValueError("the W' balance is not yet a state of the multi-phase NLP")
     start = time.perf_counter()
     # each phase a single-phase block (x_0 .. x_n, u, T), one after the other
     phases = [

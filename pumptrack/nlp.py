@@ -29,7 +29,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from pumptrack import layout, objectives, path_constraints, periodic, shooting
+from pumptrack import derived, fatigue, layout, objectives, path_constraints, periodic, shooting
 from pumptrack.arrays import FloatArray, IntArray
 from pumptrack.casadi_model import model_functions, path_step
 from pumptrack.guess import Guess
@@ -123,7 +123,8 @@ class Nlp:
         objective = objective_of(self.settings)
         guess = objective.complete(guess, self.backend)
         p = objective.stage_parameters(guess)
-        return self.stages.pack(guess.x, guess.u, p, guess.aux)
+        b = balance_guess(self.settings, guess, self.backend)
+        return self.stages.pack(guess.x, guess.u, p, guess.aux, b)
 
     def solver_bounds(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """lbx, ubx, lbg, ubg as the solver gets them (fatrop's tightened, :func:`_tightened`);
@@ -181,9 +182,56 @@ def _bounds(settings: OcpSettings, objective: objectives.Objective, st: shooting
     lbx[0, fixed] = ubx[0, fixed] = np.array(settings.initial_state)[fixed]
     lbp, ubp = objective.parameter_bounds()
     lba, uba = (np.tile(b, (n, 1)) for b in objective.auxiliary_bounds())
-    lbw = st.pack(lbx, np.full(n, settings.u_bounds[0]), lbp, lba)
-    ubw = st.pack(ubx, np.full(n, settings.u_bounds[1]), ubp, uba)
+    lbb = ubb = None
+    if settings.limits.fatigue:  # the fraction of W' left: >= 0, full at the start (a periodic
+        # lap: any start within W'; the recovery never fills it beyond, so no other upper bound)
+        lbb, ubb = np.zeros((n + 1, 1)), np.full((n + 1, 1), np.inf)
+        lbb[0] = ubb[0] = 1.0
+        if settings.objective == "periodic":
+            lbb[0] = 0.0
+    lbw = st.pack(lbx, np.full(n, settings.u_bounds[0]), lbp, lba, lbb)
+    ubw = st.pack(ubx, np.full(n, settings.u_bounds[1]), ubp, uba, ubb)
     return lbw, ubw
+
+
+def balance_rows(
+    settings: OcpSettings, st: shooting.Stages, q: dict[str, ca.MX], steps: ca.MX | None
+) -> list[tuple[ca.MX, float, float, int]]:
+    """The W' balance's gap rows ``B_{k+1} - step(W' B_k, P_link at the stages) / W'`` (1 x N,
+    kind DEFECT), the state B the fraction of W' left (scaled to 1, as the other rows)."""
+    limits = settings.limits
+    if not limits.fatigue or st.B is None:
+        return []
+    assert limits.critical_power is not None and limits.w_prime is not None
+    n = st.n
+    stage_power = [q["P_link"][j, :] for j in range(q["P_link"].shape[0])]
+    h = settings.h if steps is None else steps
+    w_prime = limits.w_prime
+    nxt = fatigue.smooth_step(w_prime * st.B[:, :n], stage_power, h, limits.critical_power, w_prime)
+    return [(st.B[:, 1:] - nxt / w_prime, 0.0, 0.0, shooting.DEFECT)]
+
+
+def balance_end(settings: OcpSettings, st: shooting.Stages) -> ca.MX | None:
+    """A periodic lap's W' balance is periodic, ``W_N - W_0 = 0``: the lap can be ridden lap
+    after lap; None for the other objectives (W_0 = W', full)."""
+    if st.B is None or not settings.limits.fatigue or settings.objective != "periodic":
+        return None
+    return st.B[:, st.n] - st.B[:, 0]
+
+
+def balance_guess(settings: OcpSettings, guess: Guess, backend: str) -> FloatArray | None:
+    """The W' balance of a guess's ride as the fraction of W' left (N+1, 1), its exact RK4
+    (pumptrack.fatigue), or None when the settings have none."""
+    limits = settings.limits
+    if not limits.fatigue:
+        return None
+    assert limits.critical_power is not None and limits.w_prime is not None
+    T = guess.T if guess.T is not None else settings.T
+    h = T / settings.N
+    t = h * np.arange(settings.N + 1, dtype=np.float64)
+    d = derived.evaluate(t, guess.x, guess.u, h, settings.params, settings.track, backend)
+    w = fatigue.balance(d.stage_contact.power_link, h, limits.critical_power, limits.w_prime)
+    return np.clip(w / limits.w_prime, 0.0, 1.0)[:, None]
 
 
 def _tightened(lower: FloatArray, upper: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -226,7 +274,8 @@ def build_nlp(
     model = model_functions(settings.params, settings.h, backend, settings.track)
     objective = objective_of(settings)
     n = settings.N
-    st = shooting.stages(n, objective.n_p, settings.solver == "fatrop", objective.n_a)
+    n_b = 1 if settings.limits.fatigue else 0
+    st = shooting.stages(n, objective.n_p, settings.solver == "fatrop", objective.n_a, n_b=n_b)
     steps = objective.steps(st)
     if steps is None:
         x_next = model.horizon(n)(st.X[:, :n], st.U)
@@ -237,12 +286,18 @@ def build_nlp(
         free = steps is not None
         path = path_step(settings.params, settings.h, backend, settings.track, free=free)
         quantities = path_constraints.stage_quantities(path, st.X, st.U, steps)
-    limits = path_constraints.limit_rows(settings.limits, quantities)
+    limits: list[tuple[Any, ...]] = [*path_constraints.limit_rows(settings.limits, quantities)]
     if quantities is not None:
         limits += objective.path_rows(st, quantities)
+        limits += balance_rows(settings, st, quantities, steps)
     g_main, lbg_main, ubg_main, kinds = st.constraints(x_next, limits, objective.carried(st))
     g, lbg, ubg, kind = [g_main], [lbg_main], [ubg_main], [kinds]
     end = objective.end(st)
+    lap_balance = balance_end(settings, st)
+    if lap_balance is not None:
+        zero = np.zeros(1)
+        end = (lap_balance, zero, zero) if end is None else (
+            ca.vertcat(end[0], lap_balance), np.r_[end[1], zero], np.r_[end[2], zero])  # fmt: skip
     if end is not None:
         g.append(end[0])
         lbg.append(end[1])
@@ -298,6 +353,8 @@ class OcpResult:
     lam_x: FloatArray | None = None  #: the solver's bound multipliers at the solution
     lam_g: FloatArray | None = None  #: the solver's constraint multipliers at the solution
     aux: FloatArray | None = None  #: the objective's auxiliary controls (N, n_a), if any
+    #: the rider's W' balance at the grid points [J] (N+1,), if a state of the NLP
+    balance: FloatArray | None = None
     #: why this is IPOPT's solve although the default solver was fatrop (its status), or None
     fallback_from: str | None = None
 
@@ -388,6 +445,7 @@ def solve_from(nlp: Nlp, guess: Guess) -> OcpResult:
     sol, stats, seconds = call_solver(nlp.solver, nlp.callback, w0, (lbx, ubx, lbg, ubg), duals)
     x, u, T = nlp.unpack(np.asarray(sol["x"]))
     aux = nlp.stages.unpack_stages(np.asarray(sol["x"]))[1] if nlp.stages.n_a else None
+    balances = nlp.stages.unpack_balances(np.asarray(sol["x"]))
     g = np.asarray(sol["g"]).ravel()
     h = T / settings.N if settings.free_time else settings.h
     defects, path = nlp.row_kinds == shooting.DEFECT, nlp.row_kinds == shooting.PATH
@@ -409,4 +467,5 @@ def solve_from(nlp: Nlp, guess: Guess) -> OcpResult:
         lam_x=np.asarray(sol["lam_x"]).ravel(),
         lam_g=np.asarray(sol["lam_g"]).ravel(),
         aux=aux,
+        balance=None if balances is None else balances[:, 0] * (settings.limits.w_prime or 0.0),
     )

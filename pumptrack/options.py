@@ -425,6 +425,28 @@ ALL: tuple[Option, ...] = (
         setting="pull_force",
     ),
     Option(
+        "critical-power",
+        NUMBER,
+        "the rider's critical power CP [W] (with --w-prime): above it the W' balance is spent, "
+        "below it recovers (Skiba), held >= 0 as a state of the NLP (realistic model: the "
+        "rider's)",
+        unit="W",
+        metavar="CP",
+        group="rider",
+        setting="critical_power",
+        plausible=Range(50.0, 600.0, "cyclists' CP is 2-6 W/kg"),
+    ),
+    Option(
+        "w-prime",
+        NUMBER,
+        "the rider's work capacity above CP, W' [J] (with --critical-power)",
+        unit="J",
+        metavar="J",
+        group="rider",
+        setting="w_prime",
+        plausible=Range(2000.0, 60000.0, "cyclists' W' is 100-300 J/kg"),
+    ),
+    Option(
         "rider",
         CHOICE,
         "a human rider's reach, quickness and strength from a documented preset "

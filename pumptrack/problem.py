@@ -121,6 +121,8 @@ class OcpSettings:
     push_force: float | None = None
     push_speed: float | None = None
     pull_force: float | None = None
+    critical_power: float | None = None
+    w_prime: float | None = None
     #: the rider the run is for (:mod:`pumptrack.riders`): what its results are judged against
     #: (summary.json's rideable); None: the ideal model's, judged against riders.DEFAULT
     rider: Rider | None = None
@@ -279,6 +281,12 @@ class OcpSettings:
         solver = DEFAULT_SOLVER[self.objective] if self.solver is None else self.solver
         if self.solver is None and self.grip is not None:
             solver = "ipopt"  # fatrop's steps blow up on the grip limit (README, Solvers)
+        if self.w_prime is not None:
+            if solver == "fatrop" and self.solver is not None:
+                raise ValueError(
+                    "the W' balance is not in fatrop's stage order: --solver ipopt, or no W'"
+                )
+            solver = "ipopt"
         if solver not in SOLVERS:
             raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
         if solver == "fatrop" and self.hessian != "exact":

@@ -13,8 +13,7 @@ l'' bounds are the ideal model's and whose strength is the ``trained`` rider's, 
 - force: the push along the link within the force-velocity profile,
   F_link <= F0 (1 - l' / v0), and the pull within the arms', F_link >= -pull;
 - reach: l and l'' within the rider's bounds;
-- w_prime: the W' balance of the critical-power model (Skiba et al. 2015's differential form,
-  :func:`w_prime_balance`) stays >= 0.
+- w_prime: the W' balance of the critical-power model (:mod:`pumptrack.fatigue`) stays >= 0.
 
 The result is summary.json's ``rideable`` and the terminal's last line (:func:`line`).
 """
@@ -25,10 +24,9 @@ from typing import Any
 
 import numpy as np
 
-from pumptrack import layout, loss_presets, riders
+from pumptrack import fatigue, layout, loss_presets, riders
 from pumptrack.arrays import FloatArray
 from pumptrack.derived import Derived
-from pumptrack.integrator import STAGE_WEIGHTS, stages
 from pumptrack.problem import OcpSettings
 
 #: How far below zero N may be and still count as the ground pushing [N] (the solver's
@@ -38,36 +36,6 @@ GROUND_SLACK = 1.0
 RELATIVE_SLACK = 1e-6
 #: The surface an ideal run's grip is judged on.
 JUDGED_SURFACE = "asphalt"
-
-
-def w_prime_rate(power: FloatArray | float, balance: FloatArray | float, critical_power: float,
-                 w_prime: float) -> FloatArray:
-    """dW/dt of Skiba's differential W' balance [W]: ``-(P - CP)`` above CP (W' spent),
-    ``(W' - W)(CP - P) / W'`` below it (recovered in proportion to what is spent; Skiba,
-    Fulford, Clarke, Skiba, Int. J. Sports Physiol. Perform. 10(7):881-886, 2015)."""
-    p = np.asarray(power, float)
-    return np.where(p > critical_power, critical_power - p,
-                    (w_prime - balance) * (critical_power - p) / w_prime)  # fmt: skip
-
-
-def w_prime_balance(
-    stage_power: FloatArray, h: float, critical_power: float, w_prime: float
-) -> FloatArray:
-    """The W' balance at the grid points [J], full at t = 0: the balance integrated as a fifth
-    state by the model's own RK4 step (stage j's rate at stage j's link power P_kj and at the
-    balance RK4 predicts for that stage), so it is what the ride's integrator gives it."""
-    weights = np.asarray(STAGE_WEIGHTS)
-    out = np.empty(stage_power.shape[0] + 1)
-    out[0] = w = w_prime
-    for k, powers in enumerate(np.asarray(stage_power, float)):
-        # the stages are evaluated in order, each at its own link power
-        _, slopes = stages(
-            lambda b, at_stage: w_prime_rate(next(at_stage), b, critical_power, w_prime),
-            np.array(w), iter(powers), h,
-        )  # fmt: skip
-        w = w + h * float(weights @ np.asarray(slopes, float))
-        out[k + 1] = w
-    return out
 
 
 def _judged(settings: OcpSettings) -> tuple[riders.Rider, float, str]:
@@ -169,7 +137,7 @@ def _reach(x: FloatArray, u: FloatArray, rider: riders.Rider, who: str) -> Check
 
 def _w_prime(stage_power: FloatArray, t: FloatArray, rider: riders.Rider, who: str) -> Check:
     h = float(t[1] - t[0]) if t.size > 1 else 0.0
-    balance = w_prime_balance(stage_power, h, rider.critical_power, rider.w_prime)
+    balance = fatigue.balance(stage_power, h, rider.critical_power, rider.w_prime)
     k = int(np.argmin(balance))
     ok = bool(balance[k] >= 0)
     why = [] if ok else [
@@ -200,6 +168,7 @@ def judge(d: Derived, settings: OcpSettings, x: FloatArray, u: FloatArray) -> di
         "reach": _reach(x, u, rider, who),
         "w_prime": _w_prime(s.power_link, d.t, rider, who),
     }
+    checks["w_prime"][0]["constrained"] = settings.limits.fatigue  # a state of the NLP
     reasons = [why for _, whys in checks.values() for why in whys]
     model = "the run's" if settings.rider is not None else "ideal run, judged as realistic"
     return {

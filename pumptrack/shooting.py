@@ -21,7 +21,9 @@ each interval's right after its gap rows, where its stage structure wants them.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -52,11 +54,15 @@ class Stages:
     index_a: IntArray  #: (N, n_a) positions of the auxiliary controls
     index_p: IntArray  #: (N+1, n_p) positions of the parameters (all the same for IPOPT)
     p: ca.MX | None = None  #: IPOPT's one parameter vector (n_p,); None: fatrop's, per stage
+    #: balances: states of the NLP beside the model's, n_b x (N+1), whose gap rows a limit
+    #: writes (the rider's W' balance, pumptrack.fatigue); IPOPT's order only, after p
+    B: ca.MX | None = None
+    index_b: IntArray | None = None  #: (N+1, n_b) positions of the balances
 
     def constraints(
         self,
         x_next: ca.MX,
-        path: list[tuple[ca.MX, float, float]] | list[tuple[ca.MX, float, float, int]],
+        path: Sequence[tuple[Any, ...]],
         carried: ca.MX | None = None,
     ) -> tuple[ca.MX, FloatArray, FloatArray, IntArray]:
         """The gap and path rows (g, its bounds, each row's kind), in the solver's order, from
@@ -86,10 +92,16 @@ class Stages:
         return g, lbg, ubg, kind
 
     def pack(
-        self, x: FloatArray, u: FloatArray, p: FloatArray, a: FloatArray | None = None
+        self,
+        x: FloatArray,
+        u: FloatArray,
+        p: FloatArray,
+        a: FloatArray | None = None,
+        b: FloatArray | None = None,
     ) -> FloatArray:
         """w from states (N+1, 4), inputs (N,), the parameters (n_p,) or per stage (N+1, n_p;
-        IPOPT reads stage 0's) and the auxiliary controls (N, n_a; None: none)."""
+        IPOPT reads stage 0's), the auxiliary controls (N, n_a; None: none) and the balances
+        (N+1, n_b; None: none)."""
         w = np.empty(self.w.shape[0])
         w[self.index_x] = np.asarray(x, float)
         w[self.index_u] = np.asarray(u, float)
@@ -98,7 +110,16 @@ class Stages:
         if self.n_a:
             assert a is not None, "the auxiliary controls are part of w"
             w[self.index_a] = np.asarray(a, float)
+        if self.index_b is not None and self.index_b.size:
+            assert b is not None, "the balances are part of w"
+            w[self.index_b] = np.asarray(b, float).reshape(self.index_b.shape)
         return w
+
+    def unpack_balances(self, w: FloatArray) -> FloatArray | None:
+        """The balances (N+1, n_b) of w, or None without any."""
+        if self.index_b is None or not self.index_b.size:
+            return None
+        return np.asarray(w, float).reshape(-1)[self.index_b]
 
     def unpack(self, w: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """States (N+1, 4), inputs (N,) and the parameters (stage 0's, n_p) of w."""
@@ -112,21 +133,24 @@ class Stages:
 
 
 def stages(
-    n: int, n_p: int, stagewise: bool, n_a: int = 0, nx: int = NX, name: str = ""
+    n: int, n_p: int, stagewise: bool, n_a: int = 0, nx: int = NX, name: str = "", n_b: int = 0
 ) -> Stages:
     """The NLP's symbols for N = n intervals, n_p stage parameters and n_a auxiliary controls
     per interval in the chosen order; ``nx`` states (IPOPT's order: a flight phase has 6), the
-    symbols' names suffixed with ``name`` (a phase's number)."""
+    symbols' names suffixed with ``name`` (a phase's number); n_b balances (IPOPT's order)."""
     if not stagewise:
         X, U = ca.MX.sym(f"X{name}", nx, n + 1), ca.MX.sym(f"U{name}", 1, n)
         p = ca.MX.sym(f"p{name}", n_p)
         A = ca.MX.sym(f"A{name}", n_a, n)
+        B = ca.MX.sym(f"B{name}", n_b, n + 1)
+        size = nx * (n + 1) + n + n * n_a + n_p
         return Stages(
             n=n,
             n_p=n_p,
             n_a=n_a,
             stagewise=False,
-            w=ca.vertcat(ca.vec(X), ca.vec(U), *([ca.vec(A)] if n_a else []), p),
+            w=ca.vertcat(ca.vec(X), ca.vec(U), *([ca.vec(A)] if n_a else []), p,
+                         *([ca.vec(B)] if n_b else [])),  # fmt: skip
             X=X,
             U=U,
             A=A,
@@ -136,7 +160,11 @@ def stages(
             index_a=nx * (n + 1) + n + np.arange(n * n_a).reshape(n, n_a),
             index_p=np.tile(nx * (n + 1) + n + n * n_a + np.arange(n_p), (n + 1, 1)),
             p=p,
+            B=B,
+            index_b=size + np.arange(n_b * (n + 1)).reshape(n + 1, n_b),
         )
+    if n_b:
+        raise ValueError("balances are not in fatrop's stage order (IPOPT only)")
     if nx != NX:
         raise ValueError(f"fatrop's stage order holds the ground's {NX} states, not {nx}")
     width = NX + n_p + 1 + n_a  # one stage: x_k, p_k, u_k, a_k

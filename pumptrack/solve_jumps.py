@@ -29,6 +29,10 @@ REFUSED = {
     "warm_start": "--warm-start is not supported with --jumps",
     "animate": "--animate is not supported with --jumps",
     "laps": "--jumps solves min-time to a target, not laps",
+    "critical_power": "--critical-power: the W' balance is not yet a state of the jump problem "
+    "(its result is judged against the rider's W')",
+    "w_prime": "--w-prime: the W' balance is not yet a state of the jump problem (its result is "
+    "judged against the rider's W')",
 }
 
 

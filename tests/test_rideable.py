@@ -12,10 +12,12 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from pumptrack import derived, model_defaults, ocp, report_text, riders, shooting, solve, tracks
+from pumptrack.fatigue import balance as w_prime_balance
+from pumptrack.fatigue import rate as w_prime_rate
 from pumptrack.integrator import STAGE_OFFSETS
 from pumptrack.nlp import OcpResult
 from pumptrack.problem import OcpSettings
-from pumptrack.rideable import judge, w_prime_balance, w_prime_rate
+from pumptrack.rideable import judge
 from pumptrack.tracks.__main__ import show
 
 
@@ -294,3 +296,47 @@ def test_a_track_files_model_and_surface_are_checked(tmp_path, capsys, line, mes
                          str(tmp_path / "out")])  # fmt: skip
     err = capsys.readouterr().err
     assert status == 2 and err.count("\n") == 1 and message in err
+
+
+# --- the W' balance as a state of the NLP ------------------------------------------------------
+
+
+def test_the_w_prime_balance_is_a_state_that_binds(free) -> None:
+    """A W' small enough to bind: the NLP's balance reaches 0 and the ride's exact balance
+    (the judge's RK4, no smoothing) stays >= 0 beside it; a large W' changes nothing."""
+    paper = riders.rider("paper")
+    base = {"rider": paper, "max_power": paper.peak_power}
+    capped = ocp.solve(OcpSettings(**base))  # the power limit alone
+    roomy = ocp.solve(OcpSettings(**base, critical_power=300.0, w_prime=3000.0))
+    tight = ocp.solve(OcpSettings(**base, critical_power=300.0, w_prime=250.0))
+    for result, w_prime in ((roomy, 3000.0), (tight, 250.0)):
+        assert result.success and result.max_defect < 1e-8 and result.balance is not None
+        assert result.settings.solver == "ipopt"
+        s = _stages(result).stage_contact
+        exact = w_prime_balance(s.power_link, result.settings.h, 300.0, w_prime)
+        assert result.balance[0] == w_prime
+        # the smoothed switch (1 W wide) spends no less and recovers no more than the exact one
+        assert np.all(result.balance <= exact + 1e-6) and np.max(exact - result.balance) < 1.0
+    assert roomy.balance.min() > 2000.0  # never near empty: the same ride as without W'
+    assert roomy.x[-1, 0] == pytest.approx(capped.x[-1, 0], rel=1e-7)
+    assert tight.balance.min() == pytest.approx(0.0, abs=1e-6 * 250.0)  # it binds
+    assert tight.x[-1, 0] < capped.x[-1, 0] - 0.01  # and costs distance
+    verdict = judge(_stages(tight), tight.settings, tight.x, tight.u)
+    assert verdict["w_prime"]["ok"]  # held by the NLP, so the exact balance holds too
+    nlp = ocp.build_nlp(tight.settings)
+    assert tight.lam_g is not None
+    rows = nlp.row_kinds == shooting.DEFECT
+    lam = tight.lam_g[rows][-tight.settings.N :]  # the balance's gap rows come last
+    assert np.abs(lam).max() > 1e-6
+
+
+def test_the_w_prime_balance_is_refused_where_it_is_not_posed(tmp_path, capsys) -> None:
+    with pytest.raises(ValueError, match="not in fatrop's stage order"):
+        OcpSettings(critical_power=300.0, w_prime=3000.0, solver="fatrop")
+    with pytest.raises(ValueError, match="needs both critical_power"):
+        OcpSettings(w_prime=3000.0)
+    argv = ["--scenario", "roller-benchmark", "--jumps", "--quiet", "--out", str(tmp_path),
+            "--critical-power", "250", "--w-prime", "9000"]  # fmt: skip
+    assert solve.main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "not yet a state of the jump problem" in err
