@@ -8,7 +8,9 @@ import sys
 
 import pytest
 
+from pumptrack import tracks
 from pumptrack.sources import REPO
+from pumptrack.tracks.__main__ import show
 
 SCRIPTS = sorted((REPO / "examples").glob("*.py"))
 
@@ -41,3 +43,23 @@ def test_the_readmes_python_runs(tmp_path) -> None:
     proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
                           cwd=tmp_path, timeout=300)  # fmt: skip
     assert proc.returncode == 0, proc.stderr
+
+
+TRACK_FILES = sorted((REPO / "examples" / "tracks").glob("*.toml"))
+
+
+@pytest.mark.slow  # each a SymPy derivation of its jet on first use
+@pytest.mark.parametrize("path", TRACK_FILES, ids=lambda p: p.stem)
+def test_the_realistic_track_files_are_what_they_say(path) -> None:
+    """examples/tracks/: each loads, and its height range and length are its comments' numbers
+    (the track files of the rider guide's ideal-against-realistic table)."""
+    track = tracks.load(path)
+    said = show(str(path))
+    assert track.spec.name == path.stem and "model: realistic" in said
+    numbers = {
+        "small-loop": "path length over one lap: 31.2",
+        "big-loop": "path length over one lap: 62.4",
+        "rhythm-straight": "height: -0.000 to 0.350 m", "downhill-rollers": "length = 18",
+        "double": "height: -0.000 to 0.600 m",
+    }  # fmt: skip
+    assert numbers[path.stem] in said
