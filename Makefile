@@ -2,7 +2,7 @@
 PYTHON ?= $(if $(wildcard .venv/bin/python),.venv/bin/python,python3)
 SOLVE = $(PYTHON) -m pumptrack.solve --out results
 
-.PHONY: help derive check-appendix test solve figures report docs docs-periodic api bench lint clean
+.PHONY: help derive check-appendix test solve figures report docs docs-periodic docs-rider api bench lint clean
 
 help:
 	@echo "make derive          derive the model, check Appendix A, regenerate pumptrack/generated/ and the survey track"
@@ -13,6 +13,7 @@ help:
 	@echo "make report          rewrite results/report.md (solves first if needed)"
 	@echo "make docs            docs/results/ (the paper), docs/tracks/oval/ (and its periodic/), docs/jumps/ (and its optimum/): reports, summaries, PNGs; docs/viewer.png"
 	@echo "make docs-periodic   only docs/tracks/oval/periodic/ (a steady lap of the oval at 150 W)"
+	@echo "make docs-rider      only docs/rider/pumping_rollers.png (ideal against realistic on the rollers)"
 	@echo "make api             the API reference from the docstrings (Sphinx) into build/api/"
 	@echo "make bench           benchmarks (python -m bench, a repository tool like derive/) into bench/results.json and bench/results.md"
 	@echo "make lint            ruff, then mypy"
@@ -51,10 +52,17 @@ docs:
 	rm -f docs/tracks/oval/*.svg docs/tracks/oval/trajectory.csv docs/tracks/oval/warm_start.json docs/tracks/oval/ride.html
 	$(PYTHON) -m pumptrack.report docs/tracks/oval
 	$(MAKE) docs-periodic
+	$(MAKE) docs-rider
 	$(PYTHON) -m pumptrack.simulate --scenario roller-benchmark --jumps --quiet --out docs/jumps
 	rm -f docs/jumps/*.svg docs/jumps/trajectory.csv
 	$(PYTHON) -m pumptrack.solve --scenario roller-benchmark --jumps --quiet --out docs/jumps/optimum
 	rm -f docs/jumps/optimum/*.svg docs/jumps/optimum/trajectory.csv docs/jumps/optimum/ride.html
+
+# The pumping on the rollers, ideal against realistic (docs/api/guide/rider.md); also run alone.
+docs-rider:
+	$(PYTHON) -m pumptrack.solve --quiet --no-figures --track rollers --objective min-time --ideal --out build/rider/ideal
+	$(PYTHON) -m pumptrack.solve --quiet --no-figures --track rollers --objective min-time --out build/rider/realistic
+	$(PYTHON) -m pumptrack.compare build/rider/ideal build/rider/realistic --out docs/rider/pumping_rollers.png
 
 # A steady lap of the oval with asphalt losses at a mean positive link power of 150 W (README,
 # Periodic); also run alone.

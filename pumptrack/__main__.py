@@ -2,7 +2,8 @@
 
 Commands: ``solve`` (python -m pumptrack.solve), ``simulate`` (python -m pumptrack.simulate),
 ``tracks`` (python -m pumptrack.tracks), ``sweep`` (python -m pumptrack.sweep), ``view``
-(python -m pumptrack.view: ride.html and the animation of a results folder);
+(python -m pumptrack.view: ride.html and the animation of a results folder), ``compare``
+(python -m pumptrack.compare: how the pumping of solved runs differs);
 ``--version`` prints the version. Unknown commands exit 2 with one line.
 """
 
@@ -16,7 +17,7 @@ from pumptrack import __version__
 
 def _commands() -> dict[str, Callable[[list[str] | None], int]]:
     # lazy: each command imports its own modules; `pumptrack --version` needs none of them
-    from pumptrack import simulate, solve
+    from pumptrack import compare, simulate, solve
     from pumptrack.sweep import __main__ as sweep_main
     from pumptrack.tracks import __main__ as tracks_main
     from pumptrack.view import __main__ as view_main
@@ -27,6 +28,7 @@ def _commands() -> dict[str, Callable[[list[str] | None], int]]:
         "tracks": tracks_main.main,
         "view": view_main.main,
         "sweep": sweep_main.main,
+        "compare": compare.main,
     }
 
 
@@ -36,7 +38,7 @@ def main(argv: list[str] | None = None) -> int:
     if args[:1] in (["--version"], ["-V"]):
         print(f"pumptrack {__version__}")
         return 0
-    names = "solve, simulate, tracks, sweep, view"
+    names = "solve, simulate, tracks, sweep, view, compare"
     if not args or args[0] in ("-h", "--help"):
         print(f"usage: pumptrack {{{names.replace(', ', ',')}}} ... | --version\n{__doc__}")
         return 0 if args else 2

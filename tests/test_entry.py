@@ -37,6 +37,6 @@ def test_console_command_dispatches_to_the_modules() -> None:
 def test_unknown_command_is_one_line_and_exit_2() -> None:
     out = _run(sys.executable, "-m", "pumptrack", "fly")
     assert out.returncode == 2 and out.stderr == (
-        "error: unknown command 'fly' (commands: solve, simulate, tracks, sweep, view)\n"
+        "error: unknown command 'fly' (commands: solve, simulate, tracks, sweep, view, compare)\n"
     )
     assert _run(sys.executable, "-m", "pumptrack").returncode == 2

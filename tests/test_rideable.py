@@ -11,7 +11,17 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from pumptrack import derived, model_defaults, ocp, report_text, riders, shooting, solve, tracks
+from pumptrack import (
+    compare,
+    derived,
+    model_defaults,
+    ocp,
+    report_text,
+    riders,
+    shooting,
+    solve,
+    tracks,
+)
 from pumptrack.fatigue import balance as w_prime_balance
 from pumptrack.fatigue import rate as w_prime_rate
 from pumptrack.integrator import STAGE_OFFSETS
@@ -340,3 +350,24 @@ def test_the_w_prime_balance_is_refused_where_it_is_not_posed(tmp_path, capsys) 
     assert solve.main(argv) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "not yet a state of the jump problem" in err
+
+
+def test_compare_draws_two_runs_and_refuses_what_it_cannot(tmp_path, capsys) -> None:
+    free, capped = tmp_path / "free", tmp_path / "capped"
+    base = ["--quiet", "--no-figures", "--T", "2"]
+    assert solve.main([*base, "--out", str(free)]) == 0
+    assert solve.main([*base, "--max-power", "1500", "--out", str(capped)]) == 0
+    out = tmp_path / "cmp" / "pumping.png"
+    assert compare.main([str(free), str(capped), "--out", str(out)]) == 0
+    assert out.stat().st_size > 20_000
+    other = tmp_path / "rollers"
+    assert solve.main(["--quiet", "--no-figures", "--track", "rollers", "--ideal", "--out",
+                       str(other)]) == 0  # fmt: skip
+    capsys.readouterr()
+    for argv, what in (([str(free), str(other)], "different tracks"),
+                       ([str(tmp_path / "none")], "not a solve's results"),
+                       ([str(free)], "must end in .png")):  # fmt: skip
+        target = str(out) if "png" not in what else str(tmp_path / "x.pdf")
+        assert compare.main([*argv, "--out", target]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and what in err
