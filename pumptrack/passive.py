@@ -12,6 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from pumptrack import layout
+from pumptrack.event_rollout import HybridSettings
+from pumptrack.event_rollout import simulate as roll_out_with_flight
+from pumptrack.hybrid_model import HybridModel, flight_unsupported
 from pumptrack.nlp import OcpResult
 from pumptrack.params import Params
 from pumptrack.rollout import simulate
@@ -65,6 +68,55 @@ def runs_for(result: OcpResult) -> list[PassiveRun]:
         x0, s.l_bounds, target, result.T, result.h, s.params, result.backend, s.track
     )
 
+
+
+@dataclass(frozen=True)
+class FlyingCoast:
+    """A passive run of a model whose ground only pushes: where the ground would have to pull,
+    the coasting bike flies and lands (plastic impact), as ``simulate --jumps`` rolls it out."""
+
+    label: str  #: the ground run's label ("l_min", ...)
+    time_to_target: float | None  #: [s]; None if it never gets there
+    flights: int
+    landing_loss_J: float  #: K + U lost at the landings [J] (>= 0)
+    end: str  #: why the roll-out stopped
+
+    def as_dict(self) -> dict:
+        """summary.json's passive run's ``with_flight``."""
+        return {
+            "time_to_target": self.time_to_target,
+            "reached": self.time_to_target is not None,
+            "flights": self.flights,
+            "landing_loss_J": self.landing_loss_J,
+            "end": self.end,
+        }
+
+
+def flying_coasts(result: OcpResult, runs: list[PassiveRun]) -> list[FlyingCoast] | str:
+    """The passive runs again with flight where the ground would pull, for a run whose ground
+    only pushes (the realistic model); a sentence why not otherwise (the ideal model, whose
+    ground may pull; a track without a flight model)."""
+    s = result.settings
+    if s.min_normal_force is None:
+        return "the model's ground may pull: the coast stays on the ground"
+    if why := flight_unsupported(s.track):
+        return f"no flight on this track ({why})"
+    model = HybridModel(s.track, s.params, "native" if result.backend == "native" else "python")
+    target = float(result.x[-1, 0]) if s.target is None else s.target
+    settings = HybridSettings(h=result.h, e=0.0, jumps=True, target=target,
+                              t_max=HORIZON_FACTOR * result.T)  # fmt: skip
+    coasts = []
+    for run in runs:
+        x0 = run.trajectory.x[0]
+        ride = roll_out_with_flight(model, x0, None, settings)
+        coasts.append(FlyingCoast(
+            label=run.label,
+            time_to_target=ride.time_to_target,
+            flights=sum(e.kind == "lift-off" for e in ride.events),
+            landing_loss_J=-sum((e.energy_change for e in ride.events if e.kind == "landing"), 0.0),
+            end=ride.end,
+        ))  # fmt: skip
+    return coasts
 
 
 def lap_time_reduction_percent(runs: list[PassiveRun], T: float) -> float | None:

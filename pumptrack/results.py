@@ -25,7 +25,12 @@ from pumptrack.evaluation import Evaluation
 from pumptrack.guess import Guess
 from pumptrack.nlp import OcpResult
 from pumptrack.params import Params
-from pumptrack.passive import PassiveRun, lap_time_reduction_percent, reduction_note
+from pumptrack.passive import (
+    PassiveRun,
+    flying_coasts,
+    lap_time_reduction_percent,
+    reduction_note,
+)
 from pumptrack.problem import FREE_TIME, OcpSettings
 from pumptrack.result_files import Column
 from pumptrack.riders import Rider
@@ -66,6 +71,8 @@ def summarize(
     track = s.track
     speed = evaluation.optimum.kin.speed
     T = result.T
+    coasts = flying_coasts(result, runs)
+    flying = {c.label: c.as_dict() for c in coasts} if isinstance(coasts, list) else {}
     passive = {
         r.label: {
             "l0": r.l0,
@@ -77,6 +84,7 @@ def summarize(
             **derived.summary(evaluation.passive[r.label], r.trajectory.x[:, 0], track),
             "rideable": rideable.judge(evaluation.passive[r.label], s, r.trajectory.x,
                                        r.trajectory.u),  # fmt: skip
+            "with_flight": flying.get(r.label),
         }
         for r in runs
     }
@@ -112,6 +120,8 @@ def summarize(
         "max_path_violation": result.max_path_violation,
         "backend": result.backend,
         "passive": passive,
+        #: why the passive runs have no with_flight (None: they have)
+        "passive_with_flight_note": None if isinstance(coasts, list) else coasts,
         "passive_best": best,
         "passive_best_time": best_time,
         "delta_t": None if best_time is None else best_time - T,

@@ -178,6 +178,15 @@ def table(summary: dict, scenarios: tuple[Scenario, ...] = ()) -> str:
     return "\n".join(lines)
 
 
+def coast_line(flight: dict) -> str:
+    """A passive run with flight, as the terminal says it."""
+    if not flight["reached"]:
+        return f"does not reach the target ({flight['end']})"
+    landings = f", {flight['landing_loss_J']:.0f} J lost landing" if flight["flights"] else ""
+    n = flight["flights"]
+    return f"{flight['time_to_target']:.3f} s to the target, {n} flight{'s' * (n != 1)}{landings}"
+
+
 def verdicts(summary: dict) -> str:
     """The terminal's last lines: the model, and whether the optimum and the best passive run
     can be ridden (summary.json's rideable)."""
@@ -190,7 +199,10 @@ def verdicts(summary: dict) -> str:
     lines = [head]
     best = summary.get("passive_best") or next(iter(summary["passive"]), None)
     if best is not None:
-        lines.append(f"passive {best}: {rideable.line(summary['passive'][best]['rideable'])}")
+        run = summary["passive"][best]
+        lines.append(f"passive {best}: {rideable.line(run['rideable'])}")
+        if (flight := run.get("with_flight")) is not None:
+            lines.append(f"passive {best} flying where the ground would pull: {coast_line(flight)}")
     lines.append(rideable.line(summary["rideable"]))
     return "\n".join(lines)
 

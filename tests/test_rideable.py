@@ -16,6 +16,7 @@ from pumptrack import (
     derived,
     model_defaults,
     ocp,
+    passive,
     report_text,
     riders,
     shooting,
@@ -371,3 +372,41 @@ def test_compare_draws_two_runs_and_refuses_what_it_cannot(tmp_path, capsys) -> 
         assert compare.main([*argv, "--out", target]) == 2
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and what in err
+
+
+# --- the passive coast of the realistic model ---------------------------------------------------
+
+
+def test_the_realistic_coast_flies_where_the_ground_would_pull(free) -> None:
+    rollers = tracks.load("rollers")
+    fast = ocp.solve(OcpSettings(track=rollers, T=1.5, min_normal_force=0.0))
+    runs = passive.runs_for(fast)
+    coasts = passive.flying_coasts(fast, runs)
+    assert isinstance(coasts, list) and [c.label for c in coasts] == [r.label for r in runs]
+    for run, coast in zip(runs, coasts, strict=True):
+        pulls = _ground_pulls(run)
+        assert pulls  # held on the ground, the coast needs the ground to pull ...
+        assert coast.flights >= 1 and coast.landing_loss_J > 0  # ... so it flies, and lands
+    # where the ground never pulls, both roll-outs are the same ride (to the interpolation of
+    # the arrival between grid points of h = 0.01 s)
+    slow = ocp.solve(OcpSettings(track=rollers, T=1.0, min_normal_force=0.0,
+                                 x0=(0.0, 2.0, 0.43, 0.0)))  # fmt: skip
+    runs = passive.runs_for(slow)
+    coasts = passive.flying_coasts(slow, runs)
+    assert isinstance(coasts, list)
+    for run, coast in zip(runs, coasts, strict=True):
+        assert not _ground_pulls(run) and coast.flights == 0
+        assert run.time_to_target is not None and coast.time_to_target is not None
+        assert coast.time_to_target == pytest.approx(run.time_to_target, abs=0.1 * 0.01)
+    assert passive.flying_coasts(free, passive.runs_for(free)) == (
+        "the model's ground may pull: the coast stays on the ground"
+    )
+
+
+def _ground_pulls(run: passive.PassiveRun) -> bool:
+    """Does the ground-held coast need N < 0 before the target (grid points)?"""
+    tr = run.trajectory
+    s = OcpSettings(track=tracks.load("rollers"))
+    d = derived.evaluate(tr.t, tr.x, tr.u, float(tr.t[1] - tr.t[0]), s.params, s.track)
+    until = tr.t <= (run.time_to_target or tr.t[-1])
+    return bool((d.contact.normal[until] < 0).any())

@@ -21,7 +21,7 @@ SUMMARY_KEYS = {
     "ipopt_status", "ipopt_iterations", "solve_seconds", "backend", "passive",
     "lap_time_reduction_percent", "passive_time_to_lap", "settings", "contact", "rider", "losses",
     "max_path_violation", "objective_kind", "T", "lap_times", "mean_power_W", "solver",
-    "model", "rideable",
+    "model", "rideable", "passive_with_flight_note",
 }  # fmt: skip
 
 
@@ -40,7 +40,7 @@ def test_summary_has_the_documented_keys(paper_run: Path) -> None:
     for run in summary["passive"].values():
         assert set(run) == {
             "l0", "time_to_target", "reached", "lap_times", "contact", "rider", "losses",
-            "rideable",
+            "rideable", "with_flight",
         }  # fmt: skip
         assert run["losses"] == {"rolling_J": 0.0, "air_J": 0.0}  # the paper's model: none
         assert run["reached"] and len(run["lap_times"]) == 1  # our phi(T) is 1.16 laps
@@ -48,6 +48,7 @@ def test_summary_has_the_documented_keys(paper_run: Path) -> None:
     assert summary["model"]["name"] == "ideal" and summary["model"]["rider"] is None
     assert summary["rideable"]["judged_against"]["rider"] == "paper"
     assert summary["rideable"]["verdict"] == "no" and summary["rideable"]["reasons"]
+    assert summary["passive_with_flight_note"].startswith("the model's ground may pull")
     paper = summary["paper"]
     assert paper["delta_v"] == pytest.approx(paper["speed_2_89"] - summary["speed_0"])
     assert summary["settings"]["T"] == 5.0 and summary["settings"]["N"] == 500
