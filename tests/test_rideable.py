@@ -410,3 +410,18 @@ def _ground_pulls(run: passive.PassiveRun) -> bool:
     d = derived.evaluate(tr.t, tr.x, tr.u, float(tr.t[1] - tr.t[0]), s.params, s.track)
     until = tr.t <= (run.time_to_target or tr.t[-1])
     return bool((d.contact.normal[until] < 0).any())
+
+
+def test_ideal_reproduces_the_paper_model_on_the_rollers(tmp_path) -> None:
+    """--ideal: the rollers' minimum time as before the realistic default (2.2992337395523035 s,
+    51 iterations on this machine's IPOPT), with the ground pulling."""
+    out = tmp_path / "ideal"
+    argv = ["--track", "rollers", "--objective", "min-time", "--ideal", "--quiet", "--no-figures",
+            "--out", str(out)]  # fmt: skip
+    assert solve.main(argv) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["T"] == pytest.approx(2.2992337395523035, abs=1e-9)
+    assert summary["model"] == {"name": "ideal", "surface": None, "rider": None, "sources": {}}
+    assert summary["settings"]["min_normal_force"] is None and summary["settings"]["grip"] is None
+    assert summary["settings"]["params"]["c_rr"] == 0.0 and summary["settings"]["rider"] is None
+    assert summary["rideable"]["ground"]["min_N"] < -8000.0  # the ideal ground pulls 8.7 kN
