@@ -206,8 +206,8 @@ def test_command_line_refusals_are_one_line(tmp_path, args, message, capsys) -> 
 @pytest.mark.slow  # a steady lap through the command line
 def test_command_line_writes_the_steady_lap(tmp_path, capsys) -> None:
     out = tmp_path / "steady"
-    args = ["--quiet", "--no-figures", "--track", "oval", "--losses", "asphalt", "--lap-time",
-            "8", "--N", str(N), "--out", str(out)]  # fmt: skip
+    args = ["--quiet", "--no-figures", "--track", "oval", "--ideal", "--losses", "asphalt",
+            "--lap-time", "8", "--N", str(N), "--out", str(out)]  # fmt: skip
     assert solve.main(args) == 0
     summary = json.loads((out / "summary.json").read_text())
     p = summary["periodic"]

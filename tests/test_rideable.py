@@ -268,7 +268,7 @@ def test_a_realistic_command_line_run_is_rideable_and_says_where_values_came_fro
     assert rideable["verdict"] == "yes", rideable["reasons"]
     assert rideable["power"]["peak_W"] <= 1125.0 * (1 + 1e-6)
     assert rideable["ground"]["min_N"] >= -1.0
-    assert said[-1] == "rideable: yes"
+    assert said[-2:] == ["rideable: yes", said[-1]] and said[-1].startswith("pumptrack: done")
     for run in summary["passive"].values():
         assert run["rideable"]["verdict"] in ("yes", "no")
 
