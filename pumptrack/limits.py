@@ -21,7 +21,7 @@ class PathLimits:
     push_speed: float | None = None
     pull_force: float | None = None  #: F_link >= -pull [N]: the arms pulling the bike up
     #: the critical-power model (pumptrack.fatigue): CP [W] and W' [J], both or neither; the
-    #: W' balance is a state of the NLP, held within [0, W']
+    #: W' balance is a state of the NLP, held >= 0 from a full W'
     critical_power: float | None = None
     w_prime: float | None = None
 

@@ -94,7 +94,7 @@ def resolve(opts: dict[str, Any], track: Track) -> Model:
             f"unknown surface {surface!r} (surfaces: {', '.join(loss_presets.SURFACES)})"
         )
     where_surface = "given" if opts.get("surface") else (
-        "track file" if track.defaults_raw().get("surface") else "realistic model's default"
+        "track file" if declared_surface else "realistic model's default"
     )  # fmt: skip
     rider = riders.rider(opts.get("rider") or riders.DEFAULT, opts.get("rider_file"))
     if opts.get("m_r") is not None:

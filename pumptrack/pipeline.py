@@ -53,7 +53,8 @@ def solve_problem(
     result, outcome = _solve(settings, backend, guess, say, progress, solver_options)
     runs = passive.runs_for(result)
     evaluation = evaluate_solution(result, runs)
-    summary = results.summarize(result, runs, evaluation, scenarios)
+    coasts = passive.flying_coasts(result, runs)
+    summary = results.summarize(result, runs, evaluation, scenarios, coasts)
     if settings.objective == "periodic":
         summary["periodic"] = steady_summary.summary(settings, result, outcome, runs)
     return Solved(result, outcome, runs, evaluation, summary)

@@ -124,7 +124,7 @@ class OcpSettings:
     critical_power: float | None = None
     w_prime: float | None = None
     #: the rider the run is for (:mod:`pumptrack.riders`): what its results are judged against
-    #: (summary.json's rideable); None: the ideal model's, judged against riders.DEFAULT
+    #: (summary.json's rideable); None: the ideal model's, judged against riders.MEASURED
     rider: Rider | None = None
     objective: str = "distance"  #: one of OBJECTIVES
     #: free time: the s(T) to reach, in the track's coordinate; None: one lap from the start

@@ -25,12 +25,7 @@ from pumptrack.evaluation import Evaluation
 from pumptrack.guess import Guess
 from pumptrack.nlp import OcpResult
 from pumptrack.params import Params
-from pumptrack.passive import (
-    PassiveRun,
-    flying_coasts,
-    lap_time_reduction_percent,
-    reduction_note,
-)
+from pumptrack.passive import FlyingCoast, PassiveRun, lap_time_reduction_percent, reduction_note
 from pumptrack.problem import FREE_TIME, OcpSettings
 from pumptrack.result_files import Column
 from pumptrack.riders import Rider
@@ -63,15 +58,16 @@ def summarize(
     result: OcpResult,
     runs: list[PassiveRun],
     evaluation: Evaluation,
-    scenarios: tuple[Scenario, ...] = (),
+    scenarios: tuple[Scenario, ...],
+    coasts: list[FlyingCoast] | str,
 ) -> dict:
     """The summary.json content, from the solution, its passive runs and their evaluation, with
-    an entry of each scenario that has one."""
+    an entry of each scenario that has one; ``coasts``: the passive runs with flight
+    (:func:`pumptrack.passive.flying_coasts`), or why there are none."""
     s = result.settings
     track = s.track
     speed = evaluation.optimum.kin.speed
     T = result.T
-    coasts = flying_coasts(result, runs)
     flying = {c.label: c.as_dict() for c in coasts} if isinstance(coasts, list) else {}
     passive = {
         r.label: {

@@ -38,13 +38,12 @@ def _model(track: tracks.Track) -> list[str]:
                 "the realistic one): the ground may pull, no losses, no human limits"]  # fmt: skip
     surface = declared.get("surface", loss_presets.DEFAULT_SURFACE)
     where = "the track file's" if "surface" in declared else "the default"
-    losses = loss_presets.PRESETS.get(surface, {})
+    losses = loss_presets.PRESETS[surface]  # a surface the track file's reader checked
     r = riders.rider(riders.DEFAULT)
     return [
         f"model: {MODELS[0]} (--ideal for the paper's): the ground only pushes (N >= 0)",
         f"  surface: {surface} ({where}; --surface): grip mu = "
-        f"{loss_presets.GRIP.get(surface, float('nan')):g}, c_rr = {losses.get('c_rr', 0):g}, "
-        f"CdA = {losses.get('CdA', 0):g} m^2",
+        f"{loss_presets.GRIP[surface]:g}, c_rr = {losses['c_rr']:g}, CdA = {losses['CdA']:g} m^2",
         f"  rider: {r.name} (--rider, --rider-file): {r.mass:g} kg, l {r.l_bounds[0]:.3f}-"
         f"{r.l_bounds[1]:.3f} m, l'' {r.u_bounds[0]:.1f} to {r.u_bounds[1]:.1f} m/s^2, "
         f"peak {r.peak_power:.0f} W, push {r.push_force:.0f} N to 0 at {r.push_speed:g} m/s, "
