@@ -64,10 +64,16 @@ class Flight:
         return self.rider_force.dot(self.v_rider - self.v_bike)
 
     @property
+    def link_force(self) -> sp.Expr:
+        """F_link = F_r . n: the rider's push along the link (> 0: pushing the bike away), as on
+        the ground; the rider's force-velocity limit reads it."""
+        return self.rider_force.dot(N_JET[0])
+
+    @property
     def link_power(self) -> sp.Expr:
-        """P_link = (F_r . n) l': the rider's push along the link times its rate, as on the
+        """P_link = F_link l': the rider's push along the link times its rate, as on the
         ground (the rest of P_int turns the link)."""
-        return self.rider_force.dot(N_JET[0]) * dl
+        return self.link_force * dl
 
     @property
     def air_power(self) -> sp.Expr:

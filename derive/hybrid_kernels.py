@@ -38,7 +38,7 @@ def hybrid_kernels() -> list[Kernel]:
     f = [computed[row] if c < 0 else FLIGHT_Z[c] for row, c in enumerate(layout.FLIGHT_RHS_COPIES)]
     jac = [d_flight(fi, j) for fi in f for j in range(layout.N_FLIGHT_Z)]
     kin = [*fl.x_bike, *fl.x_rider, *fl.v_bike, *fl.v_rider, fl.kinetic, fl.potential,
-           fl.rider_power, fl.air_power, fl.link_power]  # fmt: skip
+           fl.rider_power, fl.air_power, fl.link_power, fl.link_force]  # fmt: skip
     events = [FLIGHT_Z[layout.FLIGHT_GAP], FLIGHT_Z[layout.FLIGHT_DGAP],
               normal_velocity(FLIGHT_Z[1], FLIGHT_Z[layout.FLIGHT_DGAP])]  # fmt: skip
     im = impact()
@@ -50,7 +50,7 @@ def hybrid_kernels() -> list[Kernel]:
         (
             "flight_kinematics",
             "x_b, x_r, v_b, v_r (3 each); K, U [J]; P_int = F_r.(v_r - v_b), P_air, "
-            "P_link = (F_r.n) l' [W].",
+            "P_link = (F_r.n) l' [W]; F_link = F_r.n [N].",
             kin,
         ),
         ("events", "gap [m], gap' [m/s], v_b.nu [m/s] (landing: gap = 0, v_b.nu < 0).", events),

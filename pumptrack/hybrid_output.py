@@ -35,6 +35,7 @@ class RunTable:
     power: np.ndarray  #: the rider's power on K + U [W] (u held from the row on)
     power_end: np.ndarray  #: (n - 1,) the same at the end of each step, with the step's u
     power_link: np.ndarray  #: the link power (F_r . n) l' [W], on the ground and in flight
+    force_link: np.ndarray  #: the rider's push along the link F_r . n [N], ground and flight
     loss: np.ndarray  #: the power lost to rolling resistance and the air [W]
     loss_end: np.ndarray  #: (n - 1,) the same at the end of each step, with the step's u
     kinetic: np.ndarray  #: [J]
@@ -71,13 +72,13 @@ def table(model: HybridModel, run: HybridRun) -> RunTable:
     kin = model.kinematics(run.x, run.u)
     ground = run.mode == GROUND
     normal = np.full(run.t.shape, np.nan)
+    power_link, force_link = kin["P_link"][:, 0].copy(), kin["F_link"][:, 0].copy()
     if np.any(ground):
-        normal[ground] = _contact(model, run.x[ground], run.u[ground]).normal
+        contact = _contact(model, run.x[ground], run.u[ground])
+        normal[ground] = contact.normal
+        power_link[ground], force_link[ground] = contact.power_link, contact.force_link
     power, loss = _powers(model, run.x, run.u, run.mode)
     power_end, loss_end = _powers(model, run.x[1:], run.u[:-1], run.mode[:-1])
-    power_link = kin["P_link"][:, 0].copy()
-    if np.any(ground):
-        power_link[ground] = _contact(model, run.x[ground], run.u[ground]).power_link
     return RunTable(
         bike=kin["bike"],
         rider=kin["rider"],
@@ -86,6 +87,7 @@ def table(model: HybridModel, run: HybridRun) -> RunTable:
         power=power,
         power_end=power_end,
         power_link=power_link,
+        force_link=force_link,
         loss=loss,
         loss_end=loss_end,
         kinetic=kin["kinetic"][:, 0],

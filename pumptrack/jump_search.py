@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pumptrack import path_constraints
 from pumptrack.dynamics import Backend
 from pumptrack.event_rollout import (
     GROUND,
@@ -175,9 +176,8 @@ def solve_with_jumps(
     best consistent optimum over the starts (:mod:`pumptrack.jump_starts`)."""
     say = say or (lambda _: None)
     model = HybridModel(settings.track, settings.params, backend)
-    fns = phase_functions(
-        settings.params, settings.track, model.backend, power=settings.max_power is not None
-    )
+    quantities = path_constraints.flight_quantities(settings.limits)
+    fns = phase_functions(settings.params, settings.track, model.backend, quantities)
     todo = starts(model, settings, model.backend)
     passive = todo[0].run
     assert passive is not None

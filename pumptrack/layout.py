@@ -231,7 +231,8 @@ HYBRID_KERNEL_OUTPUTS: dict[str, dict[str, tuple[int, int]]] = {
     "flight_rhs_jac": {"f": (0, N_FLIGHT), "df_dz": (N_FLIGHT, N_FLIGHT * N_FLIGHT_Z)},
     #: positions and velocities of bike and rider, K, U, the power of the rider's force pair
     #: F_r . (v_r - v_b) and the power lost to the air: d(K + U)/dt = P_int - P_air in flight;
-    #: the link power (F_r . n) l', the rider's push along the link as on the ground.
+    #: the link power (F_r . n) l' and the rider's push along the link F_link = F_r . n, as on
+    #: the ground.
     "flight_kinematics": {
         "bike": (0, 3),
         "rider": (3, 3),
@@ -242,6 +243,7 @@ HYBRID_KERNEL_OUTPUTS: dict[str, dict[str, tuple[int, int]]] = {
         "P_int": (14, 1),
         "P_air": (15, 1),
         "P_link": (16, 1),
+        "F_link": (17, 1),
     },
     #: gap [m], its rate and the bike's velocity along the surface normal nu (lift-off's event
     #: function is the contact kernel's N).

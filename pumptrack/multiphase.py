@@ -7,6 +7,8 @@ and T, its defect and path rows).
     min  sum_k T_k + w_u sum_k h_k sum_j u_kj^2        h_k = T_k / N_k, T_k free
     ground phase k:  x_{j+1} = F_ground(x_j, u_j; h_k),  N >= 0 at the four RK4 stages
     flight phase k:  x_{j+1} = F_flight(x_j, u_j; h_k),  gap >= 0 at the four RK4 stages
+    both: the settings' limits at the four RK4 stages (in flight the rider's: link power,
+        push and pull along the link; the grip and N need the ground)
     lift-off (ground k -> flight k+1):  x^f_0 = (x^g_N with gap = gap' = 0),
         N(x^g_N, u^g_last) >= 0 >= N(x^g_N, u^f_0)
     landing (flight k -> ground k+1):  gap(x^f_N) = 0, gap'(x^f_N) <= 0,
@@ -143,13 +145,19 @@ def ground_limits(limits: PathLimits) -> PathLimits:
     return replace(limits, min_normal_force=max(0.0, limits.min_normal_force or 0.0))
 
 
+def flight_limits(limits: PathLimits) -> PathLimits:
+    """The limits of a flight phase: the rider's (link power, push and pull along the link);
+    the ground's floor on N and the grip have no ground to act on."""
+    return replace(limits, min_normal_force=None, grip=None)
+
+
 def _phase_rows(
     settings: OcpSettings, fns: PhaseFunctions, ph: _Phase
 ) -> tuple[ca.MX, FloatArray, FloatArray, IntArray]:
     """A phase's defect and path rows (g, its bounds, each row's kind) from the single-phase
     transcription's rows (:meth:`pumptrack.shooting.Stages.constraints`): on the ground the
-    settings' limits at every RK4 stage (N >= max(0, N_min) first, then the grip and the link
-    power), in flight the gap >= 0 and the link power."""
+    settings' limits at every RK4 stage (N >= max(0, N_min) first, then the grip and the
+    rider's limits), in flight the gap >= 0 and the rider's limits (:func:`flight_limits`)."""
     X, U = ph.st.X, ph.st.U
     n = U.shape[1]
     H = ca.repmat(ph.T / n, 1, n)
@@ -160,10 +168,11 @@ def _phase_rows(
         rows = path_constraints.limit_rows(ground_limits(settings.limits), q)
         path = [(e, lo, hi, GROUND_N if k == 0 else PATH) for k, (e, lo, hi) in enumerate(rows)]
     else:
-        x_next, gaps, *power = fns.flight.map(n)(X[:, :n], U, H)
+        x_next, gaps, *values = fns.flight.map(n)(X[:, :n], U, H)
+        q = dict(zip(fns.flight_quantities, values, strict=True))
         path = [(gaps, 0.0, np.inf, FLIGHT_GAP)]
-        if settings.max_power is not None:
-            path.append((power[0], -np.inf, settings.max_power, PATH))
+        path += [(e, lo, hi, PATH) for e, lo, hi in path_constraints.limit_rows(
+            flight_limits(settings.limits), q)]  # fmt: skip
     return ph.st.constraints(x_next, path)
 
 
@@ -264,7 +273,7 @@ class JumpResult:
     max_defect: float  #: largest continuity or junction defect
     min_normal_force: float  #: smallest N at the ground phases' RK4 stages [N]
     min_gap: float  #: smallest gap at the flight phases' RK4 stages [m] (inf: no flight)
-    #: largest violation of the settings' other limits (grip, link power) at the stages
+    #: largest violation of the settings' other limits (grip, the rider's) at the stages
     max_path_violation: float
     lift_off_normal: list[tuple[float, float]]  #: per lift-off: N with the last ground u, next u
 

@@ -24,10 +24,20 @@ import casadi as ca
 from pumptrack import layout
 from pumptrack.integrator import STAGE_OFFSETS
 from pumptrack.limits import PathLimits
+from pumptrack.phase_functions import FLIGHT_QUANTITIES
 
 N_STAGES = len(STAGE_OFFSETS)
 
 
+def flight_quantities(limits: PathLimits) -> tuple[str, ...]:
+    """The flight quantities (phase_functions.FLIGHT_QUANTITIES) the limits read in flight
+    (none: a limit that is off costs nothing)."""
+    wanted = {
+        "P_link": limits.max_power is not None,
+        "F_link": limits.push_force is not None or limits.pull_force is not None,
+        "v_link": limits.push_force is not None,
+    }
+    return tuple(name for name in FLIGHT_QUANTITIES if wanted[name])
 
 
 def stage_quantities(

@@ -35,30 +35,37 @@ def _sx_kernel(name: str, z: ca.SX, track: Track, params: Params, e: float) -> l
     return getattr(hybrid_module(), name)(zs, jet, list(params.as_array()), [e], ca)
 
 
-def flight_step(params: Params, track: Track, power: bool = False) -> ca.Function:
-    """(x_f[6], u, dt) -> (x_f(t + dt)[6], gap at the four RK4 stages[4], and with ``power``
-    the link power there[4]): one RK4 step of the flight dynamics of free size dt (the
-    integrator's tableau, pumptrack.integrator). Without ``power`` the function holds no
-    P_link at all (a limit that is off costs nothing)."""
+#: The path quantities a flight phase has (layout.PATH_QUANTITIES but the ground's N, T, S):
+#: the link power and the push along the link from the flight kernel, the link's rate l'.
+FLIGHT_QUANTITIES: tuple[str, ...] = ("P_link", "F_link", "v_link")
+
+
+def flight_step(params: Params, track: Track, quantities: tuple[str, ...] = ()) -> ca.Function:
+    """(x_f[6], u, dt) -> (x_f(t + dt)[6], gap at the four RK4 stages[4], then each of
+    ``quantities`` (of FLIGHT_QUANTITIES) there[4]): one RK4 step of the flight dynamics of free
+    size dt (the integrator's tableau, pumptrack.integrator)."""
     x, u, dt = ca.SX.sym("x", NF), ca.SX.sym("u"), ca.SX.sym("dt")
     offset = layout.HYBRID_KERNEL_OUTPUTS["flight_rhs"]["f"][0]
+    blocks = layout.HYBRID_KERNEL_OUTPUTS["flight_kinematics"]
 
     def f(w: ca.SX) -> ca.SX:
         return ca.vertcat(*_sx_kernel("flight_rhs", ca.vertcat(w, u), track, params, 0.0))[
             offset : offset + NF
         ]
 
-    def link_power(w: ca.SX) -> ca.SX:
-        at = layout.HYBRID_KERNEL_OUTPUTS["flight_kinematics"]["P_link"][0]
-        return _sx_kernel("flight_kinematics", ca.vertcat(w, u), track, params, 0.0)[at]
+    def quantity(name: str, w: ca.SX) -> ca.SX:
+        if name == "v_link":
+            return w[layout.FLIGHT_STATE.index("dl")]
+        return _sx_kernel("flight_kinematics", ca.vertcat(w, u), track, params, 0.0)[
+            blocks[name][0]
+        ]
 
     points, slopes = stages(lambda w, _: f(w), x, u, dt)
     x_next = x + dt * sum((wt * k for wt, k in zip(STAGE_WEIGHTS, slopes, strict=True)), ca.SX(0))
     gaps = [w[layout.FLIGHT_GAP] for w in points]
-    powers = [link_power(w) for w in points] if power else []
-    outputs, names = [x_next, ca.vertcat(*gaps)], ["x_next", "gap"]
-    if power:
-        outputs, names = [*outputs, ca.vertcat(*powers)], [*names, "P_link"]
+    outputs = [x_next, ca.vertcat(*gaps)]
+    outputs += [ca.vertcat(*(quantity(name, w) for w in points)) for name in quantities]
+    names = ["x_next", "gap", *quantities]
     return ca.Function("flight_step", [x, u, dt], outputs, ["x", "u", "dt"], names)
 
 
@@ -82,6 +89,8 @@ class PhaseFunctions:
     ground_step: ca.Function
     ground_path: ca.Function  #: (x[4], u, dt) -> the path quantities at the 4 stages
     flight: ca.Function  #: flight_step
+    #: the quantities flight_step gives after the gap (of FLIGHT_QUANTITIES), in order
+    flight_quantities: tuple[str, ...]
     landing: ca.Function  #: landing
     backend: str
 
@@ -91,11 +100,12 @@ class PhaseFunctions:
 
 
 def phase_functions(
-    params: Params, track: Track, backend: str = "native", power: bool = False
+    params: Params, track: Track, backend: str = "native", quantities: tuple[str, ...] = ()
 ) -> PhaseFunctions:
-    """The ground (native, or SX on the Python backend), flight (with the link power at its
-    stages if ``power``) and landing functions."""
+    """The ground (native, or SX on the Python backend), flight (with ``quantities``, of
+    FLIGHT_QUANTITIES, at its stages) and landing functions."""
     ground = model_functions(params, 0.01, backend, track)
     path = path_step(params, 0.01, ground.backend, track, free=True)
-    flight = flight_step(params, track, power)
-    return PhaseFunctions(ground.step, path, flight, landing(params, track), ground.backend)
+    flight = flight_step(params, track, quantities)
+    return PhaseFunctions(ground.step, path, flight, quantities, landing(params, track),
+                          ground.backend)  # fmt: skip

@@ -111,6 +111,34 @@ def test_centre_of_mass_flies_ballistically_and_energy_follows_the_riders_work(
 
 
 @pytest.mark.parametrize("which", ["rollers", NORMAL_RIDER])
+def test_flight_link_force_is_the_riders_momentum_rate_along_the_link(which: str, request) -> None:
+    """F_link (the flight kernel's, which the force-velocity limit reads in flight) against
+    Newton for the rider alone, by central differences of its velocity along flights with
+    u = 12 and -6 m/s^2: F_r = m_r (dv_r/dt + g e_z), F_link = F_r . (x_r - x_b) / l; and
+    P_link = F_link l'. For a vertical rider, two free masses joined by the link:
+    F_link = m_r m_b / (m_b + m_r) u."""
+    model: HybridModel = request.getfixturevalue(which)
+    h, steps = 1e-4, 2000
+    for u in (12.0, -6.0):
+        states = [np.array([1.0, 6.0, 0.6, 2.0, 0.35, 0.5])]
+        for _ in range(steps):
+            states.append(model.flight_step(states[-1], u, h))
+        states = np.array(states)
+        kin = model.kinematics(states, np.full(steps + 1, u))
+        l = states[:, layout.FLIGHT_STATE.index("l")]
+        n = (kin["rider"] - kin["bike"]) / l[:, None]
+        a_rider = (kin["v_rider"][2:] - kin["v_rider"][:-2]) / (2 * h)
+        force = P.m_r * (a_rider + np.array([0.0, 0.0, P.g_grav]))
+        newton = np.einsum("ij,ij->i", force, n[1:-1])
+        np.testing.assert_allclose(kin["F_link"][1:-1, 0], newton, rtol=0, atol=1e-4)
+        dl = states[:, layout.FLIGHT_STATE.index("dl")]
+        np.testing.assert_allclose(kin["P_link"][:, 0], kin["F_link"][:, 0] * dl, rtol=1e-12)
+        if which == "rollers":
+            pair = P.m_r * P.m_b / TOTAL * u
+            np.testing.assert_allclose(kin["F_link"][:, 0], pair, rtol=1e-12)
+
+
+@pytest.mark.parametrize("which", ["rollers", NORMAL_RIDER])
 def test_lift_off_is_where_the_free_flight_would_rise(which: str, request) -> None:
     """At a ground state the flight's gap'' = -N / ((m_b + m_r) nu_z): the ground lets go exactly
     where N crosses zero, and the gap starts to grow there."""

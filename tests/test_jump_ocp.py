@@ -177,6 +177,7 @@ LIMITED = {
     "max-power": {"max_power": 1000.0},
     "no-lift-off": {"min_normal_force": 200.0},
     "grip": {"grip": 0.8},
+    "pull": {"pull_force": 60.0},  # the unlimited optimum pulls 108 N, in flight too
     "losses": {"params": replace(bench.PARAMS, **loss_presets.preset("asphalt"))},
 }
 
@@ -207,7 +208,7 @@ def test_limits_and_losses_compose_with_flight(limited, solution, name: str) -> 
     """Every limit and the losses apply with flight: the optimum is consistent, no faster than
     without the limit, and the limit holds at the nodes by the native kernels (code apart from
     the NLP's CasADi functions), binding where it binds (max-power to 1e-6 relative, no-lift-off
-    to 1e-4 N)."""
+    to 1e-4 N, the pull along the link in flight to 1e-6 relative)."""
     s, sol = limited[name]
     r = sol.result
     assert r.success and sol.consistent
@@ -227,6 +228,17 @@ def test_limits_and_losses_compose_with_flight(limited, solution, name: str) -> 
         assert r.min_normal_force == pytest.approx(200.0, abs=1e-4)
     elif name == "grip":
         assert np.max(contact.grip) <= 0.8 * (1 + 1e-6)
+    elif name == "pull":  # the rider's limits hold in flight (kernel F_link at every node)
+        model = HybridModel(s.track, s.params)
+        flown = [c for c in sol.candidates
+                 if c.result.success and c.consistent and np.any(c.run.mode == FLIGHT)]  # fmt: skip
+        assert flown  # a consistent optimum flies: the limit is checked in flight
+        in_flight = []
+        for c in flown:
+            force = hybrid_output.table(model, c.run).force_link
+            assert force.min() >= -60.0 * (1 + 1e-6)
+            in_flight.append(force[c.run.mode == FLIGHT].min())
+        assert min(in_flight) <= -60.0 * (1 - 1e-6)  # and binds there
     else:  # losses: rolling and air take energy, the energy account closes
         assert s.params.has_losses
         model = HybridModel(s.track, s.params)
