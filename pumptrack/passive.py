@@ -7,6 +7,7 @@ T; a run that never gets there within it is reported as not reached (time None).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -119,25 +120,42 @@ def flying_coasts(result: OcpResult, runs: list[PassiveRun]) -> list[FlyingCoast
     return coasts
 
 
-def lap_time_reduction_percent(runs: list[PassiveRun], T: float) -> float | None:
-    """100 (t_passive - T) / t_passive for the fastest passive run.
+#: Which ride a passive comparison reads: the run held on the ground, or its flying coast.
+GROUND_RIDE, FLYING_RIDE = "ground", "with flight"
+
+
+def compared(run: PassiveRun, coast: FlyingCoast | None) -> tuple[float | None, str]:
+    """A passive run's time to the target as the comparison reads it, and the ride it is of:
+    the flying coast's where the bike flew (the ground would have had to pull, so the run held
+    on the ground cannot happen), the ground run's otherwise (the same ride then, up to the
+    arrival's interpolation)."""
+    if coast is not None and coast.flights > 0:
+        return coast.time_to_target, FLYING_RIDE
+    return run.time_to_target, GROUND_RIDE
+
+
+def lap_time_reduction_percent(times: Sequence[float | None], T: float) -> float | None:
+    """100 (t_passive - T) / t_passive for the fastest passive run (``times``: each run's time
+    to the target, None where it never arrives).
 
     None when no passive run arrives, or when the target is no further than the start (a passive
     run is there at t = 0, so there is no time to compare).
     """
-    times = [r.time_to_target for r in runs if r.time_to_target is not None]
-    if not times or min(times) <= 0.0:
+    arrived = [t for t in times if t is not None]
+    if not arrived or min(arrived) <= 0.0:
         return None
-    best = min(times)
+    best = min(arrived)
     return 100.0 * (best - T) / best
 
 
-def reduction_note(runs: list[PassiveRun], coordinate: str) -> str | None:
-    """Why :func:`lap_time_reduction_percent` has no value (None when it has one)."""
-    times = [r.time_to_target for r in runs if r.time_to_target is not None]
-    duration = max(float(r.trajectory.t[-1]) for r in runs)
-    if not times:
+def reduction_note(
+    times: Sequence[float | None], duration: float, coordinate: str
+) -> str | None:
+    """Why :func:`lap_time_reduction_percent` has no value (None when it has one); ``duration``:
+    how long the passive runs went on [s]."""
+    arrived = [t for t in times if t is not None]
+    if not arrived:
         return f"no passive run reaches the optimum's {coordinate} within {duration:.4g} s"
-    if min(times) <= 0.0:
+    if min(arrived) <= 0.0:
         return f"the optimum's {coordinate}(T) is not ahead of the start: no time to compare"
     return None

@@ -12,6 +12,7 @@ from pathlib import Path
 from pumptrack import derived
 from pumptrack.figures import captions, figures_for
 from pumptrack.params import Params
+from pumptrack.results import passive_label
 from pumptrack.scenario import FigureEmbed, Scenario
 
 #: Decimals of the "ours" column (and of the difference).
@@ -40,7 +41,7 @@ def results_table(summary: dict) -> str:
         ("final bike speed [m/s]", summary["speed_T"]),
         ("mean bike speed [m/s]", summary["mean_speed"]),
         ("mean positive link power [W]", summary["mean_power_W"]),
-        *((f"passive, l0 = {k}: time to reach {c}(T) [s]", v["time_to_target"])
+        *((f"passive, l0 = {passive_label(k, v)}: time to reach {c}(T) [s]", v["compared_time"])
           for k, v in summary["passive"].items()),
         ("fastest passive run", summary["passive_best"]),
         ("Delta t = best passive - T [s]", summary["delta_t"]),

@@ -25,7 +25,14 @@ from pumptrack.evaluation import Evaluation
 from pumptrack.guess import Guess
 from pumptrack.nlp import OcpResult
 from pumptrack.params import Params
-from pumptrack.passive import FlyingCoast, PassiveRun, lap_time_reduction_percent, reduction_note
+from pumptrack.passive import (
+    GROUND_RIDE,
+    FlyingCoast,
+    PassiveRun,
+    compared,
+    lap_time_reduction_percent,
+    reduction_note,
+)
 from pumptrack.problem import FREE_TIME, OcpSettings
 from pumptrack.result_files import Column
 from pumptrack.riders import Rider
@@ -68,7 +75,8 @@ def summarize(
     track = s.track
     speed = evaluation.optimum.kin.speed
     T = result.T
-    flying = {c.label: c.as_dict() for c in coasts} if isinstance(coasts, list) else {}
+    flying = {c.label: c for c in coasts} if isinstance(coasts, list) else {}
+    times = {r.label: compared(r, flying.get(r.label)) for r in runs}
     passive = {
         r.label: {
             "l0": r.l0,
@@ -80,13 +88,18 @@ def summarize(
             **derived.summary(evaluation.passive[r.label], r.trajectory.x[:, 0], track),
             "rideable": rideable.judge(evaluation.passive[r.label], s, r.trajectory.x,
                                        r.trajectory.u),  # fmt: skip
-            "with_flight": flying.get(r.label),
+            "with_flight": flying[r.label].as_dict() if r.label in flying else None,
+            #: the time the comparison reads, and of which ride: "with flight" where the coast
+            #: flew (held on the ground it would need the ground to pull), else "ground"
+            "compared_time": times[r.label][0],
+            "compared_ride": times[r.label][1],
         }
         for r in runs
     }
-    arrived = [(r.time_to_target, r.label) for r in runs if r.time_to_target is not None]
+    arrived = [(t, label) for label, (t, _) in times.items() if t is not None]
     best_time, best = min(arrived, key=lambda a: a[0]) if arrived else (None, None)
     drift = {r.label: float(np.max(np.abs(evaluation.drift(r.label)))) for r in runs}
+    passive_duration = max(float(r.trajectory.t[-1]) for r in runs)
     s0 = float(result.x[0, 0])
     summary = {
         "track": track.as_dict(),
@@ -121,9 +134,11 @@ def summarize(
         "passive_best": best,
         "passive_best_time": best_time,
         "delta_t": None if best_time is None else best_time - T,
-        "lap_time_reduction_percent": lap_time_reduction_percent(runs, T),
+        "lap_time_reduction_percent": lap_time_reduction_percent([t for t, _ in times.values()], T),
         #: why there is no time reduction, when there is none
-        "lap_time_reduction_note": reduction_note(runs, track.coordinate),
+        "lap_time_reduction_note": reduction_note(
+            [t for t, _ in times.values()], passive_duration, track.coordinate
+        ),
         #: closed tracks: the passive times to one lap from the start
         "passive_time_to_lap": (
             {r.label: time_to_reach(r.trajectory, s0 + track.extent) for r in runs}
@@ -131,7 +146,7 @@ def summarize(
             else None
         ),
         "passive_energy_drift": {
-            "duration_seconds": max(float(r.trajectory.t[-1]) for r in runs),
+            "duration_seconds": passive_duration,
             "max_relative": drift,
         },
         "nlp_timings_seconds": result.timings,
@@ -143,6 +158,12 @@ def summarize(
         if entry is not None:
             summary[scenario.name] = entry
     return summary
+
+
+def passive_label(label: str, run: dict) -> str:
+    """A passive run's name in tables: its l0, and "flying" where its compared time is of the
+    coast with flight (summary.json's passive[label])."""
+    return f"{label}, flying" if run["compared_ride"] != GROUND_RIDE else label
 
 
 def _laps_done(result: OcpResult) -> int:

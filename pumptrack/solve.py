@@ -43,6 +43,7 @@ from pumptrack.guess import NoGuessError
 from pumptrack.model_defaults import Model
 from pumptrack.nlp import OcpResult
 from pumptrack.options import SETTINGS, SOLVE
+from pumptrack.passive import GROUND_RIDE
 from pumptrack.pipeline import SOLVER_NAMES, solve_problem
 from pumptrack.problem import OcpSettings
 from pumptrack.scenario import Scenario
@@ -146,7 +147,8 @@ def _rows(summary: dict) -> list[tuple[str, str]]:
             rows.append((f"coasting {label}: laps in T", _fmt(run["laps_in_T"])))
             rows.append((f"coasting {label}: speed at T [m/s]", _fmt(run["speed_at_T_m_s"])))
     for label, run in summary["passive"].items():
-        rows.append((f"passive {label} to {c}(T) [s]", _fmt(run["time_to_target"])))
+        name = results.passive_label(label, run)
+        rows.append((f"passive {name} to {c}(T) [s]", _fmt(run["compared_time"])))
     rows += [
         ("Delta t vs best passive [s]", _fmt(summary["delta_t"])),
         ("time reduction vs best passive [%]", _fmt(summary["lap_time_reduction_percent"], 2)),
@@ -182,7 +184,9 @@ def coast_line(flight: dict) -> str:
     """A passive run with flight, as the terminal says it."""
     if not flight["reached"]:
         return f"does not reach the target ({flight['end']})"
-    landings = f", {flight['landing_loss_J']:.0f} J lost landing" if flight["flights"] else ""
+    lost = flight["landing_loss_J"]
+    joules = f"{lost:.0f} J" if lost >= 0.5 else "under 1 J"  # not "-0": a roundoff's sign
+    landings = f", {joules} lost landing" if flight["flights"] else ""
     n = flight["flights"]
     return f"{flight['time_to_target']:.3f} s to the target, {n} flight{'s' * (n != 1)}{landings}"
 
@@ -200,9 +204,14 @@ def verdicts(summary: dict) -> str:
     best = summary.get("passive_best") or next(iter(summary["passive"]), None)
     if best is not None:
         run = summary["passive"][best]
-        lines.append(f"passive {best}: {rideable.line(run['rideable'])}")
-        if (flight := run.get("with_flight")) is not None:
-            lines.append(f"passive {best} flying where the ground would pull: {coast_line(flight)}")
+        flight = run.get("with_flight")
+        held = " held on the ground" if flight is not None else ""
+        lines.append(f"passive {best}{held}: {rideable.line(run['rideable'])}")
+        if flight is not None:
+            used = " (compared)" if run["compared_ride"] != GROUND_RIDE else ""
+            lines.append(
+                f"passive {best} flying where the ground would pull{used}: {coast_line(flight)}"
+            )
     lines.append(rideable.line(summary["rideable"]))
     return "\n".join(lines)
 

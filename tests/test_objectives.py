@@ -144,8 +144,9 @@ def test_a_slow_start_falls_back_to_the_distance_optimum() -> None:
     assert result.success and result.x[-1, 0] == pytest.approx(4.0, abs=1e-9)
     runs = passive.runs_for(result)
     assert all(r.time_to_target is None for r in runs)
-    assert passive.lap_time_reduction_percent(runs, result.T) is None
-    assert "no passive run reaches" in passive.reduction_note(runs, "x")
+    times = [r.time_to_target for r in runs]
+    assert passive.lap_time_reduction_percent(times, result.T) is None
+    assert "no passive run reaches" in passive.reduction_note(times, 4 * result.T, "x")
 
 
 def test_mean_power_is_the_positive_link_work_over_time(lap: OcpResult) -> None:

@@ -74,7 +74,7 @@ def test_passive_runs_never_beat_the_optimum(native: OcpResult) -> None:
     for run in runs:
         assert run.time_to_target is not None and run.time_to_target > s.T
         assert np.all(run.trajectory.x[:, 2] == run.l0)  # u = 0 keeps l constant
-    reduction = passive.lap_time_reduction_percent(runs, s.T)
+    reduction = passive.lap_time_reduction_percent([r.time_to_target for r in runs], s.T)
     best = min(r.time_to_target for r in runs)
     assert reduction == pytest.approx(100 * (best - s.T) / best)
 

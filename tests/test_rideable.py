@@ -387,6 +387,8 @@ def test_the_realistic_coast_flies_where_the_ground_would_pull(free) -> None:
         pulls = _ground_pulls(run)
         assert pulls  # held on the ground, the coast needs the ground to pull ...
         assert coast.flights >= 1 and coast.landing_loss_J > 0  # ... so it flies, and lands
+        # ... and the comparison reads the ride that can happen
+        assert passive.compared(run, coast) == (coast.time_to_target, passive.FLYING_RIDE)
     # where the ground never pulls, both roll-outs are the same ride (to the interpolation of
     # the arrival between grid points of h = 0.01 s)
     slow = ocp.solve(OcpSettings(track=rollers, T=1.0, min_normal_force=0.0,
@@ -398,6 +400,7 @@ def test_the_realistic_coast_flies_where_the_ground_would_pull(free) -> None:
         assert not _ground_pulls(run) and coast.flights == 0
         assert run.time_to_target is not None and coast.time_to_target is not None
         assert coast.time_to_target == pytest.approx(run.time_to_target, abs=0.1 * 0.01)
+        assert passive.compared(run, coast) == (run.time_to_target, passive.GROUND_RIDE)
     assert passive.flying_coasts(free, passive.runs_for(free)) == (
         "the model's ground may pull: the coast stays on the ground"
     )

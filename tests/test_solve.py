@@ -40,9 +40,11 @@ def test_summary_has_the_documented_keys(paper_run: Path) -> None:
     for run in summary["passive"].values():
         assert set(run) == {
             "l0", "time_to_target", "reached", "lap_times", "contact", "rider", "losses",
-            "rideable", "with_flight",
+            "rideable", "with_flight", "compared_time", "compared_ride",
         }  # fmt: skip
         assert run["losses"] == {"rolling_J": 0.0, "air_J": 0.0}  # the paper's model: none
+        # the ideal model's coast stays on the ground: the comparison reads the ground run
+        assert run["compared_ride"] == "ground" and run["compared_time"] == run["time_to_target"]
         assert run["reached"] and len(run["lap_times"]) == 1  # our phi(T) is 1.16 laps
     # the paper's track declares the ideal model; its optimum is judged as a rider would ride it
     assert summary["model"]["name"] == "ideal" and summary["model"]["rider"] is None
