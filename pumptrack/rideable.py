@@ -20,6 +20,7 @@ The result is summary.json's ``rideable`` and the terminal's last line (:func:`l
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -50,6 +51,10 @@ def _kw(watts: float) -> str:
     return f"{watts / 1000:.1f} kW" if abs(watts) >= 1000 else f"{watts:.0f} W"
 
 
+#: Where summary.json's rideable puts each limit's ``binding``: (check, key).
+BINDS_KEY = {"ground": ("ground", "binds"), "grip": ("grip", "binds"),
+             "power": ("power", "binds"), "push": ("force", "push_binds"),
+             "pull": ("force", "pull_binds")}  # fmt: skip
 #: One check's figures (summary.json) and the reasons it fails (the terminal's verdict).
 Check = tuple[dict[str, Any], list[str]]
 #: How close to its limit a value counts as at it (relative to the limit's scale).
@@ -65,20 +70,68 @@ def binding(gap: FloatArray, t: FloatArray, scale: float) -> dict[str, Any]:
     return {"share": float(at.mean()), "t_first": float(t[at].min()), "t_last": float(t[at].max())}
 
 
+#: Each limit's gap (limit minus value, >= 0 where it holds), the scale AT_LIMIT is of, and
+#: how far beyond it still counts as held (the solver's tolerance), from the quantities.
+Gaps = dict[str, tuple[FloatArray, float, float]]
+
+
+def limit_gaps(q: Mapping[str, FloatArray], rider: riders.Rider, mu: float) -> Gaps:
+    """The gaps of the ground (N >= 0), the grip (where the ground pushes), the peak power and
+    the push and the pull along the link, from arrays of ``normal``, ``grip``, ``power_link``,
+    ``force_link`` and ``rate_link`` (the contact's names)."""
+    normal, force = q["normal"], q["force_link"]
+    profile = rider.push_force * (1 - q["rate_link"] / rider.push_speed)
+    return {
+        "ground": (normal, GROUND_SLACK / AT_LIMIT, GROUND_SLACK),
+        "grip": (np.where(normal > 0, mu - q["grip"], np.inf), mu, mu * RELATIVE_SLACK),
+        "power": (rider.peak_power - q["power_link"], rider.peak_power,
+                  rider.peak_power * RELATIVE_SLACK),
+        "push": (profile - force, rider.push_force, rider.push_force * RELATIVE_SLACK),
+        "pull": (force + rider.pull_force, rider.push_force, rider.pull_force * RELATIVE_SLACK),
+    }  # fmt: skip
+
+
+def limit_labels(rider: riders.Rider, mu: float, surface: str) -> dict[str, str]:
+    """Each limit of :func:`limit_gaps` in words, with its value."""
+    return {
+        "ground": "the ground only pushes (N >= 0)",
+        "grip": f"grip {mu:.2f} ({surface})",
+        "power": f"peak link power {_kw(rider.peak_power)}",
+        "push": f"push: force-velocity F0 {rider.push_force:.0f} N, v0 {rider.push_speed:.1f} m/s",
+        "pull": f"pull: the arms' {rider.pull_force:.0f} N",
+    }
+
+
+def marks(d: Derived, settings: OcpSettings) -> list[dict[str, Any]]:
+    """Where each limit binds and where it is broken, at the grid points of a run (the viewer
+    marks them on the line): name, label, and the grid indices of each."""
+    rider, mu, surface = _judged(settings)
+    c = d.contact
+    q = {name: np.ravel(getattr(c, name))
+         for name in ("normal", "grip", "power_link", "force_link", "rate_link")}  # fmt: skip
+    labels = limit_labels(rider, mu, surface)
+    out = []
+    for name, (gap, scale, slack) in limit_gaps(q, rider, mu).items():
+        at, beyond = np.abs(gap) <= AT_LIMIT * scale, gap < -slack
+        out.append({"name": name, "label": labels[name],
+                    "binds": np.flatnonzero(at & ~beyond).tolist(),
+                    "beyond": np.flatnonzero(beyond).tolist()})  # fmt: skip
+    return out
+
+
 def _ground(normal: FloatArray, t: FloatArray) -> Check:
     k = int(np.argmin(normal))
     ok = bool(normal[k] >= -GROUND_SLACK)
     why = [] if ok else [f"the ground pulls {-normal[k] / 1000:.1f} kN at t = {t[k]:.2f} s"]
-    return {"min_N": float(normal[k]), "t": float(t[k]), "ok": ok,
-            "binds": binding(normal, t, GROUND_SLACK / AT_LIMIT)}, why  # fmt: skip
+    return {"min_N": float(normal[k]), "t": float(t[k]), "ok": ok}, why
 
 
 def _power(power: FloatArray, t: FloatArray, rider: riders.Rider, who: str) -> Check:
     k = int(np.argmax(power))
     ok = bool(power[k] <= rider.peak_power * (1 + RELATIVE_SLACK))
     why = [] if ok else [f"peak link power {_kw(power[k])} > {who} {_kw(rider.peak_power)}"]
-    return {"peak_W": float(power[k]), "t": float(t[k]), "limit_W": rider.peak_power, "ok": ok,
-            "binds": binding(rider.peak_power - power, t, rider.peak_power)}, why  # fmt: skip
+    return {"peak_W": float(power[k]), "t": float(t[k]), "limit_W": rider.peak_power,
+            "ok": ok}, why  # fmt: skip
 
 
 def _grip(grip: FloatArray, t: FloatArray, mu: float, surface: str) -> Check:
@@ -88,8 +141,7 @@ def _grip(grip: FloatArray, t: FloatArray, mu: float, surface: str) -> Check:
         f"the line needs grip {grip[k]:.2f} > {mu:.2f} ({surface}) at t = {t[k]:.2f} s"
     ]  # fmt: skip
     peak = float(grip[k]) if np.isfinite(grip[k]) else None
-    return {"max": peak, "t": float(t[k]), "limit": mu, "surface": surface, "ok": ok,
-            "binds": binding(mu - grip, t, mu)}, why  # fmt: skip
+    return {"max": peak, "t": float(t[k]), "limit": mu, "surface": surface, "ok": ok}, why
 
 
 def _force(force: FloatArray, v_link: FloatArray, t: FloatArray, rider: riders.Rider,
@@ -109,9 +161,7 @@ def _force(force: FloatArray, v_link: FloatArray, t: FloatArray, rider: riders.R
     figures = {"push_excess_max_N": float(excess[k_push]), "push_t": float(t[k_push]),
                "pull_max_N": float(-force[k_pull]), "pull_t": float(t[k_pull]),
                "F0_N": rider.push_force, "v0_m_s": rider.push_speed,
-               "pull_limit_N": rider.pull_force, "ok": push_ok and pull_ok,
-               "push_binds": binding(-excess, t, rider.push_force),
-               "pull_binds": binding(force + rider.pull_force, t, rider.push_force)}  # fmt: skip
+               "pull_limit_N": rider.pull_force, "ok": push_ok and pull_ok}  # fmt: skip
     return figures, why
 
 
@@ -159,15 +209,20 @@ def judge(d: Derived, settings: OcpSettings, x: FloatArray, u: FloatArray) -> di
         return np.concatenate([np.ravel(getattr(c, name)), np.ravel(getattr(s, name))])
 
     t = np.concatenate([d.t, d.stage_t.ravel()])
-    normal = everywhere("normal")
+    q = {name: everywhere(name)
+         for name in ("normal", "grip", "power_link", "force_link", "rate_link")}  # fmt: skip
+    normal = q["normal"]
     checks = {
         "ground": _ground(normal, t),
-        "power": _power(everywhere("power_link"), t, rider, who),
-        "grip": _grip(np.where(normal > 0, everywhere("grip"), -np.inf), t, mu, surface),
-        "force": _force(everywhere("force_link"), everywhere("rate_link"), t, rider, who),
+        "power": _power(q["power_link"], t, rider, who),
+        "grip": _grip(np.where(normal > 0, q["grip"], -np.inf), t, mu, surface),
+        "force": _force(q["force_link"], q["rate_link"], t, rider, who),
         "reach": _reach(x, u, rider, who),
         "w_prime": _w_prime(s.power_link, d.t, rider, who),
     }
+    for name, (gap, scale, _) in limit_gaps(q, rider, mu).items():
+        check, key = BINDS_KEY[name]
+        checks[check][0][key] = binding(gap, t, scale)
     checks["w_prime"][0]["constrained"] = settings.limits.fatigue  # a state of the NLP
     reasons = [why for _, whys in checks.values() for why in whys]
     model = "the run's" if settings.rider is not None else "ideal run, judged as realistic"

@@ -283,8 +283,9 @@ def _views(out: Path, opts: dict, result: OcpResult, evaluation: Evaluation, say
     say("pumptrack: writing ride.html (3-D viewer) ...")
     animations = [opts["animate"]] if opts.get("animate") else []
     try:
+        limits = rideable.marks(evaluation.optimum, result.settings)
         return view.write(out, result.trajectory(), result.settings.track, evaluation.optimum,
-                          result.backend, animations, say)  # fmt: skip
+                          result.backend, animations, say, limits)  # fmt: skip
     except RuntimeError as exc:  # e.g. the plotly package missing: the results stand
         print(f"pumptrack: ride.html not written: {exc}", file=sys.stderr)
         return []

@@ -119,6 +119,26 @@ def test_every_track_gets_a_viewer_that_shows_its_run(tmp_path: Path, track: str
     for points in (bike, np.array(data["rider"]).T, arrow):
         assert np.all(points >= low - 1e-3) and np.all(points <= high + 1e-3)
     assert data["zExaggeration"] >= 1.0
+    # the readout's link power and push, and the limits marked where they bind or break
+    assert np.allclose(data["power"], traj["P_link"], atol=0.51)
+    judged = json.loads((out / "summary.json").read_text())["rideable"]
+    assert [m["name"] for m in data["limits"]] == ["ground", "grip", "power", "push", "pull"]
+    marked = {m["name"]: m for m in data["limits"]}
+    peak = judged["power"]["limit_W"]
+    for name, value, limit in (("ground", -traj["N"], 1.0),
+                               ("power", traj["P_link"], peak * (1 + 1e-6))):  # fmt: skip
+        beyond = np.zeros(value.size, bool)
+        beyond[marked[name]["beyond"]] = True
+        assert np.all(value[beyond] > limit - 1e-3) and np.all(value[~beyond] <= limit + 1e-3)
+        binds = np.array(marked[name]["binds"], dtype=int)
+        assert not beyond[binds].any()
+    at_peak = np.abs(peak - traj["P_link"])
+    binds = np.zeros(at_peak.size, bool)
+    binds[marked["power"]["binds"]] = True
+    assert np.all(at_peak[binds] <= 1e-4 * peak + 1e-3)  # within AT_LIMIT of the peak
+    assert np.all(binds[at_peak <= 1e-4 * peak - 1e-3])
+    if track == "rollers":  # realistic: the rider reaches the peak power, the ground never pulls
+        assert binds.any() and not marked["ground"]["beyond"]
 
 
 def test_flat_tracks_are_drawn_with_exaggerated_heights() -> None:

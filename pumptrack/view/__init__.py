@@ -36,10 +36,13 @@ def write(
     backend: str = "native",
     animations: Sequence[str] = (),
     say: Callable[[str], None] | None = None,
+    limits: Sequence[dict] = (),
 ) -> list[str]:
     """Write ``out``/ride.html of a run (its trajectory on a uniform grid and its derived
-    quantities) and ride.<fmt> for each of ``animations``; the names written."""
-    sc = build(traj, track, optimum, backend)
+    quantities) and ride.<fmt> for each of ``animations``; the names written. ``limits``:
+    where the run's limits bind and are broken (:func:`pumptrack.rideable.marks`), marked on
+    the line."""
+    sc = build(traj, track, optimum, backend, limits)
     page.write(out / page.FILE, sc, float(traj.t[1] - traj.t[0]), heading(sc))
     names = [page.FILE]
     if animations:

@@ -11,7 +11,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from pumptrack import derived, results, view
+from pumptrack import derived, results, rideable, view
 from pumptrack.options import VIEW, add_options
 from pumptrack.view.animation import FORMATS
 
@@ -43,7 +43,9 @@ def main(argv: list[str] | None = None) -> int:
     if say is not None:
         say(f"pumptrack: writing ride.html to {folder}/ ...")
     asked = [f for f in FORMATS if getattr(args, f)]
-    names = view.write(folder, result.trajectory(), s.track, optimum, result.backend, asked, say)
+    limits = rideable.marks(optimum, s)
+    names = view.write(folder, result.trajectory(), s.track, optimum, result.backend, asked, say,
+                       limits)  # fmt: skip
     print(f"wrote {', '.join(names)} to {folder}/")
     return 0
 

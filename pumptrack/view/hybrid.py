@@ -2,7 +2,8 @@
 
 The viewer plays its rows at a fixed step, so the run (phases of different steps, an event's
 two rows at one time) is interpolated onto the grid ``VIEW_STEP`` apart; in flight the ground
-pushes with nothing (N = 0, no arrow).
+pushes with nothing (N = 0, no arrow). The readout shows the link power and the push along
+the link on the ground and in flight; the limits are not marked on a hybrid run yet.
 """
 
 from __future__ import annotations
@@ -46,6 +47,6 @@ def write(out: Path, model: HybridModel, run: HybridRun, tab: RunTable) -> list[
     normal = np.nan_to_num(tab.normal, nan=0.0)
     sc = compose(model.track, grid, at(run.x[:, 0]), at(run.x[:, l_col]), at(tab.speed),
                  at(normal), at(tab.bike), at(tab.rider), at(_force(model, run)),
-                 model.backend)  # fmt: skip
+                 at(tab.power_link), at(tab.force_link), model.backend)  # fmt: skip
     page.write(out / page.FILE, sc, VIEW_STEP, heading(sc) + f" · {len(run.events)} events")
     return [page.FILE]

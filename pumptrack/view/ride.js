@@ -20,6 +20,33 @@ function fixed(v, digits) {
   return v.toFixed(digits);
 }
 
+// One colour per limit (pumptrack.rideable.limit_gaps); broken limits are drawn as crosses.
+const LIMIT_COLOURS = {
+  ground: "#1f77b4", grip: "#2ca02c", power: "#ff7f0e", push: "#9467bd", pull: "#8c564b",
+};
+
+// Markers on the bike's line where each limit binds (circles) and where it is broken
+// (crosses), after the moving traces so that their indices stay fixed.
+function limitTraces(D) {
+  const traces = [];
+  for (const limit of D.limits) {
+    for (const [key, symbol, what] of [["binds", "circle", "binds"], ["beyond", "x", "broken"]]) {
+      const at = limit[key];
+      if (!at.length) continue;
+      traces.push({
+        type: "scatter3d", mode: "markers", name: `${limit.label}: ${what}`,
+        x: at.map((k) => D.line[0][k]), y: at.map((k) => D.line[1][k]),
+        z: at.map((k) => D.line[2][k]),
+        marker: { color: LIMIT_COLOURS[limit.name] || "#444", size: key === "beyond" ? 5 : 4,
+                  symbol, opacity: 0.9 },
+        customdata: at.map((k) => D.t[k]),
+        hovertemplate: `${limit.label} ${what}<br>t = %{customdata:.2f} s<extra></extra>`,
+      });
+    }
+  }
+  return traces;
+}
+
 async function main() {
   const D = JSON.parse(document.getElementById("ride-data").textContent);
   const timings = { start: performance.now() };
@@ -80,6 +107,7 @@ async function main() {
     { type: "scatter3d", mode: "lines", x: rx, y: ry, z: rz, name: "rider's path",
       line: { width: 2, color: "rgba(178,24,43,0.45)" }, hoverinfo: "skip" },
     ...still(0),
+    ...limitTraces(D),
   ];
   const [b0, b1, b2] = D.bounds;
   const horizontal = Math.max(b0[1] - b0[0], b1[1] - b1[0]);
@@ -115,7 +143,8 @@ async function main() {
     readout.textContent =
       `t = ${fixed(D.t[k], 2)} s   ${symbol} = ${fixed(D.s[k], 3)} ${D.unit}   ` +
       `speed = ${fixed(D.speed[k], 2)} m/s   l = ${fixed(D.l[k], 3)} m   ` +
-      `N = ${Math.round(D.normal[k])} N${D.normal[k] < 0 ? " (lift-off)" : ""}`;
+      `N = ${Math.round(D.normal[k])} N${D.normal[k] < 0 ? " (lift-off)" : ""}   ` +
+      `P_link = ${Math.round(D.power[k])} W   push = ${Math.round(D.push[k])} N`;
     return Plotly.restyle(plot, moving(k), [LINK, BIKE, RIDER, FORCE]);
   }
 

@@ -9,6 +9,7 @@ vertical exaggeration; the viewer can switch back to true scale.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -46,6 +47,8 @@ class Scene:
     l: np.ndarray  #: (n,) link length [m]
     speed: np.ndarray  #: (n,) bike speed [m/s]
     normal: np.ndarray  #: (n,) normal force N [N] (lift-off where < 0)
+    power: np.ndarray  #: (n,) the rider's link power P_link [W]
+    push: np.ndarray  #: (n,) the rider's push along the link F_link [N] (< 0: pulling)
     bike: np.ndarray  #: (n, 3)
     line: np.ndarray  #: (n, 3): the bike's line as drawn (later laps lifted by LAP_LIFT)
     rider: np.ndarray  #: (n, 3)
@@ -54,6 +57,9 @@ class Scene:
     newton_per_metre: float  #: force per metre of arrow [N/m]
     z_exaggeration: float  #: proposed vertical scale of surface, bike and rider (1: true scale)
     bounds: np.ndarray  #: (3, 2): low and high x, y, z of everything drawn [m]
+    #: where the rider's and the ground's limits bind and are broken (pumptrack.rideable.marks:
+    #: name, label, grid indices ``binds`` and ``beyond``); empty: not judged
+    limits: tuple[dict, ...] = ()
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -103,13 +109,19 @@ def _arrows(bike: np.ndarray, force: np.ndarray, scale: float, along: np.ndarray
 
 
 def build(
-    traj: Trajectory, track: Track, optimum: derived.Derived, backend: str = "native"
+    traj: Trajectory,
+    track: Track,
+    optimum: derived.Derived,
+    backend: str = "native",
+    limits: Sequence[dict] = (),
 ) -> Scene:
     """The scene of a run on the ground, from its trajectory and its derived quantities
-    (kinematics and contact): any run, solved or rolled out."""
+    (kinematics and contact): any run, solved or rolled out; ``limits``: where they bind
+    (:func:`pumptrack.rideable.marks`)."""
     kin, contact = optimum.kin, optimum.contact
     return compose(track, traj.t, traj.x[:, 0], traj.x[:, layout.STATE_L], kin.speed,
-                   contact.normal, kin.bike, kin.rider, contact.force, backend)  # fmt: skip
+                   contact.normal, kin.bike, kin.rider, contact.force, contact.power_link,
+                   contact.force_link, backend, limits)  # fmt: skip
 
 
 def compose(
@@ -122,10 +134,14 @@ def compose(
     bike: np.ndarray,
     rider: np.ndarray,
     force: np.ndarray,
+    power: np.ndarray,
+    push: np.ndarray,
     backend: str = "native",
+    limits: Sequence[dict] = (),
 ) -> Scene:
     """The scene of any run on a uniform time grid t: coordinate, link, speed, N, bike and
-    rider positions and the ground's force on the bike (n, 3) at each point."""
+    rider positions, the ground's force on the bike (n, 3), the link power and the push along
+    the link at each point; ``limits``: where they bind (:func:`pumptrack.rideable.marks`)."""
     surface = ribbon(track, surface_span(track, s), backend)
     points = np.concatenate([surface.reshape(3, -1).T, bike, rider])
     horizontal, height = geometry_size(points)
@@ -148,6 +164,8 @@ def compose(
         l=l,
         speed=speed,
         normal=normal,
+        power=power,
+        push=push,
         bike=bike,
         line=bike + LAP_LIFT * laps[:, None] * np.array([0.0, 0.0, 1.0]),
         rider=rider,
@@ -156,6 +174,7 @@ def compose(
         newton_per_metre=1.0 / scale,
         z_exaggeration=exaggeration,
         bounds=bounds,
+        limits=tuple(limits),
     )
 
 
