@@ -205,16 +205,51 @@ def estimated_lap_time(settings: OcpSettings) -> float:
     return lap_length(settings.track) / v
 
 
-def on_the_ground(
-    settings: OcpSettings, guess: Guess, backend: str, margin: float = 0.0
-) -> bool:
-    """Whether a lossless lap keeps N >= margin m g at its grid points and RK4 stages."""
+def lowest_normal(settings: OcpSettings, guess: Guess, backend: str) -> float:
+    """The smallest N of a lossless lap at its grid points and RK4 stages [N]."""
     s, T = settings, guess.T
     assert T is not None
     t = T / s.N * np.arange(s.N + 1, dtype=np.float64)
     d = derived.evaluate(t, guess.x, guess.u, T / s.N, lossless(s.params), s.track, backend)
-    weight = (s.params.m_b + s.params.m_r) * s.params.g_grav
-    return bool(min(d.contact.normal.min(), d.stage_contact.normal.min()) >= margin * weight)
+    return float(min(d.contact.normal.min(), d.stage_contact.normal.min()))
+
+
+def on_the_ground(
+    settings: OcpSettings, guess: Guess, backend: str, margin: float = 0.0
+) -> bool:
+    """Whether a lossless lap keeps N >= margin m g at its grid points and RK4 stages."""
+    weight = (settings.params.m_b + settings.params.m_r) * settings.params.g_grav
+    return lowest_normal(settings, guess, backend) >= margin * weight
+
+
+#: Finer grids, as multiples of N, on which a no-lap answer checks whether its lossless lap
+#: leaves the ground only between the coarse grid's RK4 stages (the oval's 8 s lap: N min
+#: -47 N at N = 60, h = 0.133 s; +26 N at N = 80, +55 N at N = 200).
+FINER = (2, 4)
+
+
+def no_lap_reason(settings: OcpSettings, backend: str) -> str:
+    """Why the continuation found no lap even at its first loss scale: the lossless passive
+    lap leaves the ground (at any grid, or only on this coarse one), or else the bounds."""
+    T, n = settings.lap_time, settings.N
+    assert T is not None
+    low = lowest_normal(settings, lossless_lap(settings, T, backend), backend)
+    if low >= 0:
+        return "the lap may be out of reach of the l and u bounds or of the rider's limits"
+    for factor in FINER:
+        fine = settings.with_(intervals=factor * n)
+        fine_low = lowest_normal(fine, lossless_lap(fine, T, backend), backend)
+        if fine_low >= 0:
+            return (
+                f"on N = {n} intervals (h = {T / n:.3g} s) the lossless passive lap's RK4 "
+                f"stages leave the ground (N down to {low:.0f} N), on {factor * n} they do not "
+                f"(N >= {fine_low:.0f} N): the grid is too coarse for this lap, try --N "
+                f"{factor * n} or more"
+            )
+    return (
+        f"at {T:.4g} s even the lossless passive lap leaves the ground (N down to {low:.0f} N): "
+        "try a longer lap time or --power"
+    )
 
 
 def lap_time_problem(settings: OcpSettings, backend: str) -> OcpSettings:
@@ -346,15 +381,7 @@ def _solve(settings: OcpSettings, backend: str, say: Say) -> Outcome:
         c.step = (1.0 - c.scale) / 2
         c.advance()
     if c.result is None:
-        T = c.settings.lap_time
-        assert T is not None
-        lifts = not on_the_ground(c.settings, lossless_lap(c.settings, T, backend), backend)
-        why = (
-            f"at {T:.4g} s even the lossless passive lap leaves the ground (N < 0): try a longer "
-            "lap time or --power"
-            if lifts
-            else "the lap may be out of reach of the l and u bounds"
-        )
+        why = no_lap_reason(c.settings, backend)
         raise NoGuessError(
             f"periodic: no steady lap found even at {c.failed:.3g} of the losses; {why}"
         )

@@ -256,3 +256,15 @@ def test_the_implied_ground_floor_goes_with_the_objective() -> None:
     assert lap.with_(lap_time=7.0).min_normal_force == 0.0
     floor = _settings(lap_time=LAP_TIME, min_normal_force=100.0)
     assert floor.with_(objective="min-time", lap_time=None).min_normal_force == 100.0
+
+
+def test_no_lap_says_why_from_the_lossless_lap() -> None:
+    """The reason a no-lap answer gives: a grid too coarse for the lap (its RK4 stages leave
+    the ground where a finer grid's do not: the oval's 8 s lap at N = 60), a lap time whose
+    lossless lap leaves the ground on any grid (6 s), or neither (the bounds)."""
+    coarse = steady.no_lap_reason(_settings(lap_time=LAP_TIME), "native")
+    assert "the grid is too coarse" in coarse and "--N 120 or more" in coarse
+    short = steady.no_lap_reason(_settings(lap_time=6.0), "native")
+    assert "at 6 s even the lossless passive lap leaves the ground" in short
+    held = steady.no_lap_reason(_settings(lap_time=LAP_TIME).with_(intervals=200), "native")
+    assert "out of reach of the l and u bounds" in held
