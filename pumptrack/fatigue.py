@@ -37,13 +37,18 @@ def rate(
 
 
 def balance(
-    stage_power: FloatArray, h: float, critical_power: float, w_prime: float
+    stage_power: FloatArray,
+    h: float,
+    critical_power: float,
+    w_prime: float,
+    start: float | None = None,
 ) -> FloatArray:
-    """The balance at the grid points [J], full at t = 0, from the link power at the RK4
-    stages of every interval (N, 4): RK4 with stage j's rate at stage j's power."""
+    """The balance at the grid points [J], ``start`` at t = 0 (None: full, W'), from the link
+    power at the RK4 stages of every interval (N, 4): RK4 with stage j's rate at stage j's
+    power."""
     weights = np.asarray(STAGE_WEIGHTS)
     out = np.empty(stage_power.shape[0] + 1)
-    out[0] = w = w_prime
+    out[0] = w = w_prime if start is None else start
     for k, powers in enumerate(np.asarray(stage_power, float)):
         # the stages are evaluated in order, each at its own link power
         _, slopes = stages(

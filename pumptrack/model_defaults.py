@@ -41,8 +41,6 @@ RIDER_OPTIONS = {
     "w_prime": "w_prime",
 }
 
-#: The rider's values a run with --jumps does not constrain (judged on its result only).
-JUMPS_JUDGED = ("critical_power", "w_prime")
 #: The options whose source summary.json's model names.
 MODEL_KEYS = ("no_lift_off", "grip", *LOSS_KEYS, "m_r", *RIDER_OPTIONS, *ASKS_REALISTIC)
 
@@ -109,8 +107,6 @@ def resolve(opts: dict[str, Any], track: Track) -> Model:
     values["m_r"] = rider.mass
     fill["m_r"] = f"{origin}: {rider.sources.get('mass', 'preset')}"
     for key, attr in RIDER_OPTIONS.items():
-        if key in JUMPS_JUDGED and opts.get("jumps"):
-            continue  # the jump problem has no W' state: its result is judged against it
         value = getattr(rider, attr)
         values[key] = tuple(value) if isinstance(value, tuple) else value
         fill[key] = f"{origin}: {rider.sources.get(attr, 'preset')}"

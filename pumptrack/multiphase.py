@@ -8,7 +8,9 @@ and T, its defect and path rows).
     ground phase k:  x_{j+1} = F_ground(x_j, u_j; h_k),  N >= 0 at the four RK4 stages
     flight phase k:  x_{j+1} = F_flight(x_j, u_j; h_k),  gap >= 0 at the four RK4 stages
     both: the settings' limits at the four RK4 stages (in flight the rider's: link power,
-        push and pull along the link; the grip and N need the ground)
+        push and pull along the link; the grip and N need the ground), and with CP and W' the
+        rider's W' balance as a state (pumptrack.fatigue), full at the start, >= 0, carried
+        through lift-off and landing
     lift-off (ground k -> flight k+1):  x^f_0 = (x^g_N with gap = gap' = 0),
         N(x^g_N, u^g_last) >= 0 >= N(x^g_N, u^f_0)
     landing (flight k -> ground k+1):  gap(x^f_N) = 0, gap'(x^f_N) <= 0,
@@ -36,7 +38,7 @@ from pumptrack import layout, path_constraints
 from pumptrack.arrays import FloatArray, IntArray
 from pumptrack.event_rollout import FLIGHT, GROUND
 from pumptrack.limits import PathLimits
-from pumptrack.nlp import Progress, call_solver, nlpsol_options
+from pumptrack.nlp import Progress, balance_rows, call_solver, nlpsol_options
 from pumptrack.phase_functions import PhaseFunctions
 from pumptrack.problem import MIN_STEP, OcpSettings
 from pumptrack.shooting import DEFECT, END, PATH, Stages, stages
@@ -79,12 +81,14 @@ class PhasePlan:
 
 @dataclass(frozen=True)
 class PhaseValues:
-    """One phase of a solution or guess: states (N+1, 4 or 6), inputs (N,), duration T [s]."""
+    """One phase of a solution or guess: states (N+1, 4 or 6), inputs (N,), duration T [s] and,
+    with the rider's W' balance a state, the fraction of W' left at the nodes (N+1,)."""
 
     mode: str
     x: FloatArray
     u: FloatArray
     T: float
+    b: FloatArray | None = None
 
 
 @dataclass(frozen=True)
@@ -121,21 +125,32 @@ class JumpNlp:
         """The phases of a decision vector."""
         out, k = [], 0
         w = np.asarray(w, float).ravel()
+        n_b = balances(self.settings)
         for mode, n in zip(self.plan.modes, self.plan.intervals, strict=True):
             nx = state_size(mode)
             x = w[k : k + nx * (n + 1)].reshape(n + 1, nx)
             k += nx * (n + 1)
             u, T = w[k : k + n], float(w[k + n])
             k += n + 1
-            out.append(PhaseValues(mode, x, u, T))
+            b = w[k : k + n_b * (n + 1)] if n_b else None
+            k += n_b * (n + 1)
+            out.append(PhaseValues(mode, x, u, T, b))
         return out
 
 
+def balances(settings: OcpSettings) -> int:
+    """Balance states per node beside the model's: 1 with the rider's W' balance, else 0."""
+    return 1 if settings.limits.fatigue else 0
+
+
 def pack(phases: list[PhaseValues]) -> FloatArray:
-    """The decision vector of phases: per phase its states node by node, its inputs, its T."""
+    """The decision vector of phases: per phase its states node by node, its inputs, its T and
+    its W' balance (if it has one: the single-phase order, pumptrack.shooting)."""
     parts: list[FloatArray] = []
     for ph in phases:
         parts += [np.asarray(ph.x, float).ravel(), np.asarray(ph.u, float), np.array([ph.T])]
+        if ph.b is not None:
+            parts.append(np.asarray(ph.b, float).ravel())
     return np.concatenate(parts)
 
 
@@ -173,6 +188,7 @@ def _phase_rows(
         path = [(gaps, 0.0, np.inf, FLIGHT_GAP)]
         path += [(e, lo, hi, PATH) for e, lo, hi in path_constraints.limit_rows(
             flight_limits(settings.limits), q)]  # fmt: skip
+    path += balance_rows(settings, ph.st, q, H)  # the W' balance on the phase's link power
     return ph.st.constraints(x_next, path)
 
 
@@ -181,13 +197,18 @@ def _junction_rows(
 ) -> list[tuple[ca.MX, float, float, int]]:
     """The rows joining phase a to phase b: lift-off or landing (module docstring)."""
     end, u_end, u_next = a.st.X[:, -1], a.st.U[0, -1], b.st.U[0, 0]
+    carried = []  # the W' balance goes on through lift-off and landing
+    if a.st.B is not None and a.st.B.shape[0]:
+        assert b.st.B is not None
+        carried = [(b.st.B[:, 0] - a.st.B[:, -1], 0.0, 0.0, JUNCTION)]
     if a.mode == GROUND:
         return [
             (b.st.X[GROUND_IN_FLIGHT, 0] - end, 0.0, 0.0, JUNCTION),
             (fns.normal_force(end, u_end), 0.0, np.inf, LIFT_OFF_N),
             (fns.normal_force(end, u_next), -np.inf, 0.0, LIFT_OFF_N),
+            *carried,
         ]
-    return [(b.st.X[:, 0] - fns.landing(end, u_end), 0.0, 0.0, JUNCTION)]
+    return [(b.st.X[:, 0] - fns.landing(end, u_end), 0.0, 0.0, JUNCTION), *carried]
 
 
 def _bounds(settings: OcpSettings, plan: PhasePlan) -> tuple[FloatArray, FloatArray]:
@@ -211,8 +232,13 @@ def _bounds(settings: OcpSettings, plan: PhasePlan) -> tuple[FloatArray, FloatAr
         if k == last:
             xl[-1, 0] = xu[-1, 0] = settings.target
         t_min = MIN_STEP * n
-        lo.append(PhaseValues(mode, xl, np.full(n, settings.u_bounds[0]), t_min))
-        hi.append(PhaseValues(mode, xu, np.full(n, settings.u_bounds[1]), np.inf))
+        bl = bu = None
+        if balances(settings):  # W' >= 0, full at the start
+            bl, bu = np.zeros(n + 1), np.full(n + 1, np.inf)
+            if k == 0:
+                bl[0] = bu[0] = 1.0
+        lo.append(PhaseValues(mode, xl, np.full(n, settings.u_bounds[0]), t_min, bl))
+        hi.append(PhaseValues(mode, xu, np.full(n, settings.u_bounds[1]), np.inf, bu))
     return pack(lo), pack(hi)
 
 
@@ -225,12 +251,11 @@ def build(
 ) -> JumpNlp:
     """The multi-phase NLP of min-time ``settings`` over the phase sequence ``plan``;
     ``options``: IPOPT options merged into the settings' ones."""
-    if settings.limits.fatigue:
-        raise ValueError("the W' balance is not yet a state of the multi-phase NLP")
     start = time.perf_counter()
-    # each phase a single-phase block (x_0 .. x_n, u, T), one after the other
+    # each phase a single-phase block (x_0 .. x_n, u, T[, b_0 .. b_n]), one after the other
+    n_b = balances(settings)
     phases = [
-        _Phase(mode, stages(n, 1, False, nx=state_size(mode), name=str(k)))
+        _Phase(mode, stages(n, 1, False, nx=state_size(mode), name=str(k), n_b=n_b))
         for k, (mode, n) in enumerate(zip(plan.modes, plan.intervals, strict=True))
     ]
     w = ca.vertcat(*(ph.st.w for ph in phases))
@@ -276,6 +301,8 @@ class JumpResult:
     #: largest violation of the settings' other limits (grip, the rider's) at the stages
     max_path_violation: float
     lift_off_normal: list[tuple[float, float]]  #: per lift-off: N with the last ground u, next u
+    #: the least W' left at a node [J] (None: the balance is not a state)
+    min_balance: float | None = None
 
     @property
     def T(self) -> float:
@@ -288,7 +315,10 @@ class JumpResult:
 
 
 def solve(nlp: JumpNlp, guess: list[PhaseValues]) -> JumpResult:
-    """Solve from ``guess`` (clipped into the bounds)."""
+    """Solve from ``guess`` (clipped into the bounds; a W' balance it lacks starts full)."""
+    if balances(nlp.settings):
+        guess = [ph if ph.b is not None else replace(ph, b=np.ones(ph.x.shape[0]))
+                 for ph in guess]  # fmt: skip
     w0 = np.clip(pack(guess), nlp.lbw, nlp.ubw)
     bounds = (nlp.lbw, nlp.ubw, nlp.lbg, nlp.ubg)
     sol, stats, seconds = call_solver(nlp.solver, nlp.callback, w0, bounds)
@@ -296,8 +326,9 @@ def solve(nlp: JumpNlp, guess: list[PhaseValues]) -> JumpResult:
     kinds = nlp.row_kinds
     equal = (kinds == DEFECT) | (kinds == JUNCTION)
     lift = g[kinds == LIFT_OFF_N].reshape(-1, 2)
+    phases = nlp.unpack(np.asarray(sol["x"]))
     return JumpResult(
-        phases=nlp.unpack(np.asarray(sol["x"])),
+        phases=phases,
         plan=nlp.plan,
         objective=float(sol["f"]),
         status=str(stats["return_status"]),
@@ -312,4 +343,12 @@ def solve(nlp: JumpNlp, guess: list[PhaseValues]) -> JumpResult:
             np.max(np.maximum(nlp.lbg - g, g - nlp.ubg)[kinds == PATH], initial=0.0)
         ),
         lift_off_normal=[(float(a), float(b)) for a, b in lift],
+        min_balance=_min_balance(nlp.settings, phases),
     )
+
+
+def _min_balance(settings: OcpSettings, phases: list[PhaseValues]) -> float | None:
+    """The least W' left at a node of the phases [J], or None without a W' state."""
+    if not balances(settings) or settings.limits.w_prime is None:
+        return None
+    return float(min(np.min(ph.b) for ph in phases if ph.b is not None)) * settings.limits.w_prime

@@ -33,7 +33,7 @@ def flight_quantities(limits: PathLimits) -> tuple[str, ...]:
     """The flight quantities (phase_functions.FLIGHT_QUANTITIES) the limits read in flight
     (none: a limit that is off costs nothing)."""
     wanted = {
-        "P_link": limits.max_power is not None,
+        "P_link": limits.max_power is not None or limits.fatigue,  # the W' balance reads it
         "F_link": limits.push_force is not None or limits.pull_force is not None,
         "v_link": limits.push_force is not None,
     }

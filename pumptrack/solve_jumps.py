@@ -29,10 +29,6 @@ REFUSED = {
     "warm_start": "--warm-start is not supported with --jumps",
     "animate": "--animate is not supported with --jumps",
     "laps": "--jumps solves min-time to a target, not laps",
-    "critical_power": "--critical-power: the W' balance is not yet a state of the jump problem "
-    "(its result is judged against the rider's W')",
-    "w_prime": "--w-prime: the W' balance is not yet a state of the jump problem (its result is "
-    "judged against the rider's W')",
 }
 
 
@@ -130,7 +126,14 @@ def summarize(model: HybridModel, sol: JumpSolution, settings: OcpSettings,
             "min_normal_force_N": settings.min_normal_force,
             "grip": settings.grip,
             "max_power_W": settings.max_power,
+            "push_force_N": settings.limits.push_force,
+            "push_speed_m_s": settings.limits.push_speed,
+            "pull_force_N": settings.limits.pull_force,
+            "critical_power_W": settings.limits.critical_power,
+            "w_prime_J": settings.limits.w_prime,
         },
+        #: the least W' left over the ride [J], the NLP's state (None: not a state)
+        "w_prime_min_J": r.min_balance,
         "link_power_max_W": float(np.max(tab.power_link)),
         "sequences": [_candidate(c) for c in sol.candidates],
         "replay": _agreement(sol.run, sol.replay, hs.h),

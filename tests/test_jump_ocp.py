@@ -10,8 +10,11 @@ import numpy as np
 import pytest
 
 from pumptrack import (
+    derived,
     dynamics,
+    fatigue,
     hybrid_output,
+    integrator,
     jump_search,
     jump_starts,
     loss_presets,
@@ -257,3 +260,48 @@ def test_the_command_takes_the_limits_with_jumps(tmp_path, capsys) -> None:
     assert summary["limits"]["max_power_W"] == 1000.0
     assert summary["link_power_max_W"] <= 1000.0 * (1 + 1e-6)
     assert summary["ocp"]["max_path_violation"] <= 1e-6
+
+
+def _stage_powers(model: HybridModel, s: OcpSettings, ph) -> np.ndarray:
+    """The link power at the RK4 stages of a phase's intervals (n, 4), by code apart from the
+    NLP's: the native contact kernel on the ground (derived.evaluate), the flight kernels
+    stepped by NumPy in flight."""
+    n = ph.u.size
+    h = ph.T / n
+    if ph.mode == GROUND:
+        t = h * np.arange(n + 1)
+        return derived.evaluate(t, ph.x, ph.u, h, s.params, s.track).stage_contact.power_link
+    out = np.empty((n, 4))
+    for k in range(n):
+        def f(w, u):
+            return model.block("flight_rhs", model.hybrid("flight_rhs", np.append(w, u)), "f")[0]
+
+        points, _ = integrator.stages(f, ph.x[k], ph.u[k], h)
+        out[k] = model.kinematics(np.array(points), np.full(4, ph.u[k]))["P_link"][:, 0]
+    return out
+
+
+@pytest.mark.slow  # two jump searches
+def test_the_w_prime_balance_is_a_state_through_flight_and_landing(settings) -> None:
+    """CP 300 W, W' 100 J on the roller benchmark with jumps: the balance binds (>= 0, at 0
+    somewhere), and the exact balance of the optimum (Skiba's rate without smoothing, RK4 on the
+    link power at every stage, phase after phase) is never below the NLP's and within the
+    smoothing's SMOOTHING / 2 per second above it; a W' of 1000 J does not bind."""
+    s = settings.with_(intervals=N_LIMITED, critical_power=300.0, w_prime=100.0)
+    sol = jump_search.solve_with_jumps(s)
+    r = sol.result
+    assert r.success and sol.consistent and r.max_defect <= 1e-8
+    assert any(ph.mode == FLIGHT for ph in r.phases)  # the balance goes through a flight
+    assert r.min_balance is not None and -1e-6 <= r.min_balance <= 1e-3  # binds
+    model = HybridModel(s.track, s.params)
+    w, t0 = 100.0, 0.0
+    for ph in r.phases:
+        exact = fatigue.balance(_stage_powers(model, s, ph), ph.T / ph.u.size, 300.0, 100.0, w)
+        nlp_balance = 100.0 * ph.b
+        t_end = t0 + ph.T
+        assert np.all(exact >= nlp_balance - 1e-6)  # the smoothing is on the safe side
+        assert np.all(exact <= nlp_balance + fatigue.SMOOTHING / 2 * t_end + 1e-6)
+        w, t0 = float(exact[-1]), t_end
+    loose = jump_search.solve_with_jumps(s.with_(w_prime=1000.0)).result
+    assert loose.success and loose.min_balance is not None and loose.min_balance > 100.0
+    assert r.T >= loose.T - 1e-9  # the tighter W' costs time

@@ -341,16 +341,11 @@ def test_the_w_prime_balance_is_a_state_that_binds(free) -> None:
     assert np.abs(lam).max() > 1e-6
 
 
-def test_the_w_prime_balance_is_refused_where_it_is_not_posed(tmp_path, capsys) -> None:
+def test_the_w_prime_balance_is_refused_where_it_is_not_posed() -> None:
     with pytest.raises(ValueError, match="not in fatrop's stage order"):
         OcpSettings(critical_power=300.0, w_prime=3000.0, solver="fatrop")
     with pytest.raises(ValueError, match="needs both critical_power"):
         OcpSettings(w_prime=3000.0)
-    argv = ["--scenario", "roller-benchmark", "--jumps", "--quiet", "--out", str(tmp_path),
-            "--critical-power", "250", "--w-prime", "9000"]  # fmt: skip
-    assert solve.main(argv) == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "not yet a state of the jump problem" in err
 
 
 def test_compare_draws_two_runs_and_refuses_what_it_cannot(tmp_path, capsys) -> None:
