@@ -102,13 +102,22 @@ def limit_labels(rider: riders.Rider, mu: float, surface: str) -> dict[str, str]
     }
 
 
+#: The quantities the limits read (:func:`limit_gaps`), by the contact's names.
+LIMIT_QUANTITIES = ("normal", "grip", "power_link", "force_link", "rate_link")
+
+
 def marks(d: Derived, settings: OcpSettings) -> list[dict[str, Any]]:
     """Where each limit binds and where it is broken, at the grid points of a run (the viewer
-    marks them on the line): name, label, and the grid indices of each."""
+    marks them on the line): :func:`marks_of` the run's contact quantities."""
+    return marks_of({name: np.ravel(getattr(d.contact, name)) for name in LIMIT_QUANTITIES},
+                    settings)  # fmt: skip
+
+
+def marks_of(q: Mapping[str, FloatArray], settings: OcpSettings) -> list[dict[str, Any]]:
+    """Where each limit binds and where it is broken, from the LIMIT_QUANTITIES at the points
+    of a run (a flight's points: N = +inf, grip 0, nothing on the ground to mark): name,
+    label, and the indices of each, judged against the run's rider and surface."""
     rider, mu, surface = _judged(settings)
-    c = d.contact
-    q = {name: np.ravel(getattr(c, name))
-         for name in ("normal", "grip", "power_link", "force_link", "rate_link")}  # fmt: skip
     labels = limit_labels(rider, mu, surface)
     out = []
     for name, (gap, scale, slack) in limit_gaps(q, rider, mu).items():
@@ -209,8 +218,7 @@ def judge(d: Derived, settings: OcpSettings, x: FloatArray, u: FloatArray) -> di
         return np.concatenate([np.ravel(getattr(c, name)), np.ravel(getattr(s, name))])
 
     t = np.concatenate([d.t, d.stage_t.ravel()])
-    q = {name: everywhere(name)
-         for name in ("normal", "grip", "power_link", "force_link", "rate_link")}  # fmt: skip
+    q = {name: everywhere(name) for name in LIMIT_QUANTITIES}
     normal = q["normal"]
     checks = {
         "ground": _ground(normal, t),

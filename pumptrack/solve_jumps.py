@@ -181,13 +181,15 @@ def report(summary: dict, figures: list[str]) -> str:
     return f"# Minimum time with jumps\n\n```\n{table(summary)}\n```\n{images}"
 
 
-def _viewer(out: Path, model: HybridModel, sol: JumpSolution) -> list[str]:
-    """ride.html of the optimum (skipped with a line when the viewer cannot be written)."""
+def _viewer(out: Path, model: HybridModel, sol: JumpSolution, settings: OcpSettings) -> list[str]:
+    """ride.html of the optimum, its limits marked as judged for the settings' rider (skipped
+    with a line when the viewer cannot be written)."""
     # lazy: the viewer reads plotly's bundle, only when a ride is written
     from pumptrack.view import hybrid as hybrid_view
 
     try:
-        return hybrid_view.write(out, model, sol.run, hybrid_output.table(model, sol.run))
+        tab = hybrid_output.table(model, sol.run)
+        return hybrid_view.write(out, model, sol.run, tab, settings)
     except RuntimeError as exc:  # e.g. the plotly package missing: the results stand
         print(f"pumptrack: ride.html not written: {exc}", file=sys.stderr)
         return []
@@ -217,7 +219,7 @@ def run(opts: dict, settings: OcpSettings) -> int:
     )
     result_files.write_summary(out / "summary.json", summary)
     written = ["trajectory.csv", "summary.json"]
-    written += _viewer(out, model, sol)
+    written += _viewer(out, model, sol, settings)
     if opts["figures"]:
         # lazy: matplotlib (0.5 s to import), only for a run with figures
         from pumptrack import ride_figures

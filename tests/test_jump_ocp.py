@@ -27,6 +27,7 @@ from pumptrack.event_rollout import FLIGHT, GROUND, LANDING
 from pumptrack.hybrid_model import HybridModel
 from pumptrack.problem import OcpSettings
 from pumptrack.scenarios import roller_benchmark as bench
+from tests.test_view import _ride_data
 
 #: Intervals of the test problem (the README's runs have the default 500).
 N_TEST = 200
@@ -160,6 +161,10 @@ def test_command_line_writes_a_replayable_optimum(tmp_path, capsys) -> None:
     assert {"phases", "events", "T", "time_to_target", "sequences", "ground_only"} <= set(summary)
     assert summary["phases"][-1]["t1"] == pytest.approx(summary["T"], abs=1e-12)
     assert (out / "ride.html").stat().st_size > 100_000  # the viewer, plotly inlined
+    marked = {m["name"]: m for m in _ride_data(out / "ride.html")["limits"]}
+    assert list(marked) == ["ground", "grip", "power", "push", "pull"]
+    peak = summary["link_power_max_W"]  # the ideal optimum, judged against the paper's rider
+    assert peak > 1200.0 and marked["power"]["beyond"]  # is marked where it is beyond 1.2 kW
     header = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
     assert header[:2] == ["t", "phase"]
     h = summary["replay"]["h"]

@@ -3,7 +3,8 @@
 The viewer plays its rows at a fixed step, so the run (phases of different steps, an event's
 two rows at one time) is interpolated onto the grid ``VIEW_STEP`` apart; in flight the ground
 pushes with nothing (N = 0, no arrow). The readout shows the link power and the push along
-the link on the ground and in flight; the limits are not marked on a hybrid run yet.
+the link on the ground and in flight, and the line marks where the limits bind or break (the
+ground's and the grip's on the ground only).
 """
 
 from __future__ import annotations
@@ -12,10 +13,11 @@ from pathlib import Path
 
 import numpy as np
 
-from pumptrack import dynamics, layout
+from pumptrack import dynamics, layout, rideable
 from pumptrack.event_rollout import GROUND, HybridRun
 from pumptrack.hybrid_model import HybridModel, ground_part
 from pumptrack.hybrid_output import RunTable
+from pumptrack.problem import OcpSettings
 from pumptrack.trajectory import values_at
 from pumptrack.view import heading, page
 from pumptrack.view.scene import compose
@@ -24,19 +26,23 @@ from pumptrack.view.scene import compose
 VIEW_STEP = 2e-3
 
 
-def _force(model: HybridModel, run: HybridRun) -> np.ndarray:
-    """The ground's force on the bike at every row (n, 3) [N]: zero in flight."""
-    force = np.zeros((run.t.size, 3))
+def _ground(model: HybridModel, run: HybridRun) -> tuple[np.ndarray, np.ndarray]:
+    """The ground's force on the bike (n, 3) [N] and the grip it needs (n,) at every row:
+    zero in flight."""
+    force, grip = np.zeros((run.t.size, 3)), np.zeros(run.t.size)
     ground = run.mode == GROUND
     if np.any(ground):
         x = np.array([ground_part(row) for row in run.x[ground]])
         c = dynamics.contact(x, run.u[ground], model.params, model.backend, model.track)
-        force[ground] = c.force
-    return force
+        force[ground], grip[ground] = c.force, c.grip
+    return force, grip
 
 
-def write(out: Path, model: HybridModel, run: HybridRun, tab: RunTable) -> list[str]:
-    """``out``/ride.html of the run; the names written."""
+def write(
+    out: Path, model: HybridModel, run: HybridRun, tab: RunTable, settings: OcpSettings
+) -> list[str]:
+    """``out``/ride.html of the run, its limits marked as judged for ``settings``' rider
+    (:func:`pumptrack.rideable.marks_of`); the names written."""
     grid = np.arange(0.0, float(run.t[-1]), VIEW_STEP)
     grid = np.append(grid, float(run.t[-1]))
 
@@ -44,9 +50,14 @@ def write(out: Path, model: HybridModel, run: HybridRun, tab: RunTable) -> list[
         return values_at(grid, run.t, values)
 
     l_col = layout.FLIGHT_STATE.index("l")
-    normal = np.nan_to_num(tab.normal, nan=0.0)
+    force, grip = _ground(model, run)
+    in_flight = at((run.mode != GROUND).astype(float)) > 0
+    q = {"normal": np.where(in_flight, np.inf, at(np.nan_to_num(tab.normal, nan=0.0))),
+         "grip": at(grip), "power_link": at(tab.power_link), "force_link": at(tab.force_link),
+         "rate_link": at(run.x[:, layout.FLIGHT_STATE.index("dl")])}  # fmt: skip
     sc = compose(model.track, grid, at(run.x[:, 0]), at(run.x[:, l_col]), at(tab.speed),
-                 at(normal), at(tab.bike), at(tab.rider), at(_force(model, run)),
-                 at(tab.power_link), at(tab.force_link), model.backend)  # fmt: skip
+                 np.where(in_flight, 0.0, q["normal"]), at(tab.bike), at(tab.rider), at(force),
+                 q["power_link"], q["force_link"], model.backend,
+                 rideable.marks_of(q, settings))  # fmt: skip
     page.write(out / page.FILE, sc, VIEW_STEP, heading(sc) + f" · {len(run.events)} events")
     return [page.FILE]
