@@ -275,7 +275,7 @@ def build(
                            {"ipopt": options} if options else None)  # fmt: skip
     callback = None
     if progress is not None:
-        callback = Progress(w.shape[0], g.shape[0], progress)
+        callback = Progress(w.shape[0], lbg, ubg, progress)
         opts["iteration_callback"] = callback
     solver = ca.nlpsol("pumptrack_jumps", "ipopt", {"x": w, "f": cost, "g": g}, opts)
     lbw, ubw = _bounds(settings, plan)

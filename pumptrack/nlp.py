@@ -57,11 +57,17 @@ NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
 
 
 class Progress(ca.Callback):
-    """IPOPT iteration callback: one line per iteration (objective, largest defect)."""
+    """IPOPT iteration callback: one line per iteration, the objective, the largest defect of
+    the equality rows (continuity, junctions: |g - b|) and the largest violation of the
+    inequality rows (limits: how far g is outside [lbg, ubg], 0 inside)."""
 
-    def __init__(self, nx: int, ng: int, report: Callable[[str], None]) -> None:
+    def __init__(
+        self, nx: int, lbg: FloatArray, ubg: FloatArray, report: Callable[[str], None]
+    ) -> None:
         ca.Callback.__init__(self)
-        self.nx, self.ng, self.report = nx, ng, report
+        self.nx, self.ng, self.report = nx, lbg.size, report
+        self.lbg, self.ubg = np.asarray(lbg, float), np.asarray(ubg, float)
+        self.equal = self.lbg == self.ubg
         self.restart()
         self.construct("progress", {})
 
@@ -90,11 +96,13 @@ class Progress(ca.Callback):
     def eval(self, arg):  # noqa: D102 - CasADi callback protocol
         f = float(arg[ca.nlpsol_out().index("f")])
         g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
-        defect = float(np.max(np.abs(g))) if g.size else 0.0
+        outside = np.maximum(self.lbg - g, g - self.ubg)
+        defect = float(np.max(outside[self.equal], initial=0.0))
+        violation = float(np.max(outside[~self.equal], initial=0.0))
         elapsed = time.perf_counter() - self.start
         self.report(
-            f"iter {self.iteration:4d}  objective {f:14.6f}  max defect {defect:9.2e}  "
-            f"{elapsed:6.2f} s"
+            f"iter {self.iteration:4d}  objective {f:14.6f}  defect {defect:9.2e}  "
+            f"violation {violation:9.2e}  {elapsed:6.2f} s"
         )
         self.iteration += 1
         return [0]
@@ -311,7 +319,7 @@ def build_nlp(
         opts["equality"] = [bool(v) for v in lbg_all == ubg_all]
     callback = None
     if progress is not None and settings.solver == "ipopt":
-        callback = Progress(st.w.shape[0], g_all.shape[0], progress)
+        callback = Progress(st.w.shape[0], lbg_all, ubg_all, progress)
         opts["iteration_callback"] = callback
     nlp = {"x": st.w, "f": objective.cost(st), "g": g_all}
     solver = ca.nlpsol("pumptrack_ocp", settings.solver, nlp, opts)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -149,9 +150,24 @@ def test_progress_is_one_line_per_iteration_and_restarts_per_solve() -> None:
     first = ocp.solve(nlp=nlp)
     count = len(lines)
     assert count == first.iterations + 1  # iteration 0 is the initial point
-    assert lines[0].startswith("iter    0  objective") and "max defect" in lines[0]
+    assert lines[0].startswith("iter    0  objective") and "defect" in lines[0]
     ocp.solve(nlp=nlp)
     assert lines[count].startswith("iter    0")
+
+
+def test_progress_columns_are_the_defect_and_the_limits_violation() -> None:
+    """A limited solve (N >= 0, 1 kW): the last line's defect is the continuity rows' largest
+    |g - b| (the result's max_defect), its violation how far any limit is exceeded (0 at a
+    solution), not the size of the limits' rows (N is kilonewtons)."""
+    lines: list[str] = []
+    nlp = build_nlp(T=0.5, min_normal_force=0.0, max_power=1000.0, progress=lines.append)
+    result = ocp.solve(nlp=nlp)
+    assert result.success
+    last = dict(re.findall(r"(defect|violation)\s+(\S+)", lines[-1]))
+    assert float(last["defect"]) == pytest.approx(result.max_defect, rel=0.01, abs=1e-15)
+    assert float(last["violation"]) <= 1e-8
+    seen = [float(v) for line in lines for _, v in re.findall(r"(defect|violation)\s+(\S+)", line)]
+    assert max(seen) > 1e-8  # the iterates leave the feasible set: the columns are not all 0
 
 
 def test_solve_takes_settings_as_keywords_like_build_nlp() -> None:
