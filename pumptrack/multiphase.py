@@ -34,7 +34,7 @@ from dataclasses import dataclass, replace
 import casadi as ca
 import numpy as np
 
-from pumptrack import layout, path_constraints
+from pumptrack import layout, path_constraints, stop
 from pumptrack.arrays import FloatArray, IntArray
 from pumptrack.event_rollout import FLIGHT, GROUND
 from pumptrack.limits import PathLimits
@@ -273,10 +273,8 @@ def build(
         cost += ph.T + settings.u_weight * ph.T / ph.st.n * ca.sumsqr(ph.st.U)
     opts = nlpsol_options(settings.with_(solver="ipopt"), False, False,
                            {"ipopt": options} if options else None)  # fmt: skip
-    callback = None
-    if progress is not None:
-        callback = Progress(w.shape[0], lbg, ubg, progress)
-        opts["iteration_callback"] = callback
+    callback = Progress(w.shape[0], lbg, ubg, progress)  # lines if progress, and stops
+    opts["iteration_callback"] = callback
     solver = ca.nlpsol("pumptrack_jumps", "ipopt", {"x": w, "f": cost, "g": g}, opts)
     lbw, ubw = _bounds(settings, plan)
     return JumpNlp(solver, lbw, ubw, lbg, ubg, kinds, plan, settings,
@@ -331,7 +329,7 @@ def solve(nlp: JumpNlp, guess: list[PhaseValues]) -> JumpResult:
         phases=phases,
         plan=nlp.plan,
         objective=float(sol["f"]),
-        status=str(stats["return_status"]),
+        status=stop.status(str(stats["return_status"])),
         success=bool(stats["success"]),
         iterations=int(stats["iter_count"]),
         solve_seconds=seconds,

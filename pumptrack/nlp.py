@@ -29,7 +29,16 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from pumptrack import derived, fatigue, layout, objectives, path_constraints, periodic, shooting
+from pumptrack import (
+    derived,
+    fatigue,
+    layout,
+    objectives,
+    path_constraints,
+    periodic,
+    shooting,
+    stop,
+)
 from pumptrack.arrays import FloatArray, IntArray
 from pumptrack.casadi_model import model_functions, path_step
 from pumptrack.guess import Guess
@@ -57,12 +66,13 @@ NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
 
 
 class Progress(ca.Callback):
-    """IPOPT iteration callback: one line per iteration, the objective, the largest defect of
-    the equality rows (continuity, junctions: |g - b|) and the largest violation of the
-    inequality rows (limits: how far g is outside [lbg, ubg], 0 inside)."""
+    """IPOPT iteration callback: one line per iteration (unless ``report`` is None), the
+    objective, the largest defect of the equality rows (continuity, junctions: |g - b|) and
+    the largest violation of the inequality rows (limits: how far g is outside [lbg, ubg], 0
+    inside); and the solver stopped when the run is asked to (:mod:`pumptrack.stop`)."""
 
     def __init__(
-        self, nx: int, lbg: FloatArray, ubg: FloatArray, report: Callable[[str], None]
+        self, nx: int, lbg: FloatArray, ubg: FloatArray, report: Callable[[str], None] | None
     ) -> None:
         ca.Callback.__init__(self)
         self.nx, self.ng, self.report = nx, lbg.size, report
@@ -95,17 +105,18 @@ class Progress(ca.Callback):
 
     def eval(self, arg):  # noqa: D102 - CasADi callback protocol
         f = float(arg[ca.nlpsol_out().index("f")])
-        g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
-        outside = np.maximum(self.lbg - g, g - self.ubg)
-        defect = float(np.max(outside[self.equal], initial=0.0))
-        violation = float(np.max(outside[~self.equal], initial=0.0))
-        elapsed = time.perf_counter() - self.start
-        self.report(
-            f"iter {self.iteration:4d}  objective {f:14.6f}  defect {defect:9.2e}  "
-            f"violation {violation:9.2e}  {elapsed:6.2f} s"
-        )
+        if self.report is not None:
+            g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
+            outside = np.maximum(self.lbg - g, g - self.ubg)
+            defect = float(np.max(outside[self.equal], initial=0.0))
+            violation = float(np.max(outside[~self.equal], initial=0.0))
+            elapsed = time.perf_counter() - self.start
+            self.report(
+                f"iter {self.iteration:4d}  objective {f:14.6f}  defect {defect:9.2e}  "
+                f"violation {violation:9.2e}  {elapsed:6.2f} s"
+            )
         self.iteration += 1
-        return [0]
+        return [1 if stop.REQUEST.now() else 0]  # non-zero: IPOPT stops (pumptrack.stop)
 
 
 @dataclass(frozen=True)
@@ -318,7 +329,7 @@ def build_nlp(
     if settings.solver == "fatrop":
         opts["equality"] = [bool(v) for v in lbg_all == ubg_all]
     callback = None
-    if progress is not None and settings.solver == "ipopt":
+    if settings.solver == "ipopt":  # also without progress lines: it can stop the solver
         callback = Progress(st.w.shape[0], lbg_all, ubg_all, progress)
         opts["iteration_callback"] = callback
     nlp = {"x": st.w, "f": objective.cost(st), "g": g_all}
@@ -392,7 +403,7 @@ def _timings(stats: dict, solve_seconds: float, solver: str) -> dict[str, float]
 def _status(stats: dict, solver: str) -> str:
     """IPOPT's return status; fatrop's success as IPOPT's name, else its return flag."""
     if solver == "ipopt" or stats["success"]:
-        return "Solve_Succeeded" if solver != "ipopt" else str(stats["return_status"])
+        return "Solve_Succeeded" if solver != "ipopt" else stop.status(str(stats["return_status"]))
     flag = stats.get("fatrop", {}).get("return_flag")
     return f"{stats.get('unified_return_status', 'failed')} (fatrop return flag {flag})"
 

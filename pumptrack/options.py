@@ -500,6 +500,16 @@ ALL: tuple[Option, ...] = (
         group="problem",
         setting="max_iter",
     ),
+    Option(
+        "time-limit",
+        NUMBER,
+        "stop the solver after this many seconds of the run [s]: the files hold the last "
+        "iterate with the status 'time limit', exit status 1 (default: none; Ctrl-C stops "
+        "the same way, status 'interrupted', exit status 130)",
+        (SOLVE, CONFIG),
+        unit="s",
+        group="run",
+    ),
     # the model's parameters
     _model("m-b", "bike mass [kg] (15)", "kg", Range(3.0, 60.0, "bikes weigh 3-60 kg")),
     _model(

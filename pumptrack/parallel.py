@@ -17,6 +17,7 @@ from __future__ import annotations
 import gc
 import multiprocessing
 import os
+import signal
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -60,6 +61,14 @@ def _call(index: int):
     return _JOB(index)
 
 
+def _worker_signals() -> None:
+    """A worker's signals as a pool expects, whatever handlers the parent had when it forked:
+    SIGTERM ends it (Pool.terminate sends it; a parent's stop handler, pumptrack.stop, would
+    keep the worker alive and the pool waiting), SIGINT is the parent's to handle."""
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def run(job: Callable[[int], T], count: int, processes: int | None = None) -> list[T]:
     """``[job(0), ..., job(count - 1)]`` in ``processes`` workers (default :func:`workers`),
     which take the jobs in order."""
@@ -70,7 +79,7 @@ def run(job: Callable[[int], T], count: int, processes: int | None = None) -> li
     _JOB = job
     gc.freeze()  # the workers' collections then skip (and copy) none of this process's objects
     try:
-        with multiprocessing.get_context("fork").Pool(n) as pool:
+        with multiprocessing.get_context("fork").Pool(n, initializer=_worker_signals) as pool:
             return pool.map(_call, range(count), chunksize=1)
     finally:
         gc.unfreeze()

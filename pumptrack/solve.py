@@ -6,7 +6,10 @@ summary.json, ride.html (the 3-D viewer), report.md and the figures to --out (wi
 ``--animate``, ride.mp4 or ride.gif too), and prints a short table.
 Exit status: 0 solved, 1 IPOPT did not succeed (files still written, status recorded),
 2 bad input (nothing solved), 3 periodic: no steady lap at the given losses (the answer, the
-largest loss scale that holds one, in summary.json's ``periodic``; the files hold that lap).
+largest loss scale that holds one, in summary.json's ``periodic``; the files hold that lap),
+130 interrupted (Ctrl-C or SIGTERM: the solver stops within an iteration, the files hold the
+last iterate with the status ``interrupted``; ``--time-limit`` stops the same way, status
+``time limit``, exit 1).
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from pumptrack import (
     results,
     rideable,
     steady_summary,
+    stop,
     tracks,
 )
 from pumptrack.cli_common import (
@@ -319,9 +323,16 @@ def main(argv: list[str] | None = None) -> int:
             from pumptrack import solve_jumps
 
             solve_jumps.check_options(opts)
-        settings, model = model_settings(opts, None if opts["quiet"] else print)
-        opts["model"] = model.as_dict()
-        status = solve_jumps.run(opts, settings) if opts.get("jumps") else run(opts, settings)
+        limit = opts.get("time_limit")
+        if limit is not None and not limit > 0:
+            raise InputError(f"--time-limit must be positive [s], got {limit:g}")
+        with stop.stoppable(limit) as request:
+            settings, model = model_settings(opts, None if opts["quiet"] else print)
+            opts["model"] = model.as_dict()
+            status = solve_jumps.run(opts, settings) if opts.get("jumps") else run(opts, settings)
+            if request.reason == stop.INTERRUPTED:
+                print("pumptrack: interrupted; the files hold the last iterate", file=sys.stderr)
+                status = stop.EXIT_INTERRUPTED
     except InputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
