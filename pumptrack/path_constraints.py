@@ -1,8 +1,9 @@
 """The OCP's contact and power constraints, enforced at every RK4 stage of every interval.
 
 - no lift-off: ``N >= N_min`` (the ground only pushes);
-- grip: ``T^2 + S^2 <= mu^2 N^2`` with ``N >= 0`` (the friction a line needs, squared so it
-  stays smooth where the ground force is small);
+- grip: ``sqrt(T^2 + S^2 + eps^2) - eps <= mu N`` with ``N >= 0`` and eps = GRIP_SMOOTHING
+  (the friction cone, smooth where the friction is zero, and exceeded by less than eps
+  newtons where the ground carries almost nothing);
 - rider power: ``P_link <= P_max``;
 - the rider's force-velocity profile: ``F_link + (F0 / v0) l' <= F0`` (the push along the link
   ``F_link = F_r . n`` at most ``F0 (1 - l' / v0)``) and ``F_link >= -pull`` (the arms).
@@ -27,6 +28,15 @@ from pumptrack.limits import PathLimits
 from pumptrack.phase_functions import FLIGHT_QUANTITIES
 
 N_STAGES = len(STAGE_OFFSETS)
+#: The grip row's smoothing eps [N]: sqrt(T^2 + S^2) <= mu N + eps. The squared cone
+#: T^2 + S^2 <= mu^2 N^2 has a zero gradient where N = T = S = 0, which is where the ground
+#: only pushing binds over every crest (and T = S = 0 on a straight): the constraint
+#: qualification fails there and IPOPT crawls. Measured (IPOPT iterations, squared -> this
+#: row): the rollers' realistic min-time 1182 -> 144; the oval's min-time at grip 0.8,
+#: N >= 0 and asphalt 952 -> 129. eps = 1 N took 122 and 134 but moved the oval's T by
+#: 1.6 ms (1 N more friction); 1e-3 N is within 1e-6 of mu at a kilonewton. Where N stays
+#: large the squared cone was quicker (the paper's track at grip 0.2: 38 -> 67 iterations).
+GRIP_SMOOTHING = 1e-3
 
 
 def flight_quantities(limits: PathLimits) -> tuple[str, ...]:
@@ -71,8 +81,9 @@ def limit_rows(
     if limits.normal_floor is not None:
         parts.append((row["N"], limits.normal_floor, math.inf))
     if limits.grip is not None:
-        mu2 = limits.grip**2
-        parts.append((row["T"] ** 2 + row["S"] ** 2 - mu2 * row["N"] ** 2, -math.inf, 0.0))
+        eps = GRIP_SMOOTHING
+        friction = ca.sqrt(row["T"] ** 2 + row["S"] ** 2 + eps**2) - eps
+        parts.append((friction - limits.grip * row["N"], -math.inf, 0.0))
     if limits.max_power is not None:
         parts.append((row["P_link"], -math.inf, limits.max_power))
     if limits.push_force is not None and limits.push_speed is not None:

@@ -8,7 +8,8 @@ l'' bounds are the ideal model's and whose strength is the ``trained`` rider's, 
 
 - ground: N >= 0 (the ground only pushes; GROUND_SLACK below zero allowed for the solver's
   tolerance);
-- grip: sqrt(S^2 + T^2) / N <= mu where the ground pushes;
+- grip: sqrt(S^2 + T^2) <= mu N where the ground pushes, to the grip row's smoothing
+  (pumptrack.path_constraints.GRIP_SMOOTHING, 1e-3 N) and FORCE_SLACK;
 - power: P_link <= the rider's peak power;
 - force: the push along the link within the force-velocity profile,
   F_link <= F0 (1 - l' / v0), and the pull within the arms', F_link >= -pull;
@@ -28,6 +29,7 @@ import numpy as np
 from pumptrack import fatigue, layout, loss_presets, riders
 from pumptrack.arrays import FloatArray
 from pumptrack.derived import Derived
+from pumptrack.path_constraints import GRIP_SMOOTHING
 from pumptrack.problem import OcpSettings
 
 #: How far below zero N may be and still count as the ground pushing [N] (the solver's
@@ -35,6 +37,8 @@ from pumptrack.problem import OcpSettings
 GROUND_SLACK = 1.0
 #: The relative slack of the rider's and the surface's limits (the solver's tolerance).
 RELATIVE_SLACK = 1e-6
+#: The slack of a limit in newtons on forces of kilonewtons (the grip's friction) [N].
+FORCE_SLACK = 1e-2
 #: The surface an ideal run's grip is judged on.
 JUDGED_SURFACE = "asphalt"
 
@@ -83,7 +87,10 @@ def limit_gaps(q: Mapping[str, FloatArray], rider: riders.Rider, mu: float) -> G
     profile = rider.push_force * (1 - q["rate_link"] / rider.push_speed)
     return {
         "ground": (normal, GROUND_SLACK / AT_LIMIT, GROUND_SLACK),
-        "grip": (np.where(normal > 0, mu - q["grip"], np.inf), mu, mu * RELATIVE_SLACK),
+        # in newtons: the friction within mu N and the grip row's smoothing (path_constraints)
+        "grip": (np.where(normal > 0, mu * normal + GRIP_SMOOTHING
+                          - np.hypot(q["along"], q["lateral"]), np.inf),
+                 GROUND_SLACK / AT_LIMIT, FORCE_SLACK),  # fmt: skip
         "power": (rider.peak_power - q["power_link"], rider.peak_power,
                   rider.peak_power * RELATIVE_SLACK),
         "push": (profile - force, rider.push_force, rider.push_force * RELATIVE_SLACK),
@@ -103,7 +110,8 @@ def limit_labels(rider: riders.Rider, mu: float, surface: str) -> dict[str, str]
 
 
 #: The quantities the limits read (:func:`limit_gaps`), by the contact's names.
-LIMIT_QUANTITIES = ("normal", "grip", "power_link", "force_link", "rate_link")
+LIMIT_QUANTITIES = ("normal", "along", "lateral", "grip", "power_link", "force_link",
+                    "rate_link")  # fmt: skip
 
 
 def marks(d: Derived, settings: OcpSettings) -> list[dict[str, Any]]:
@@ -143,14 +151,20 @@ def _power(power: FloatArray, t: FloatArray, rider: riders.Rider, who: str) -> C
             "ok": ok}, why  # fmt: skip
 
 
-def _grip(grip: FloatArray, t: FloatArray, mu: float, surface: str) -> Check:
+def _grip(grip: FloatArray, gap: FloatArray, t: FloatArray, mu: float, surface: str) -> Check:
+    """The grip a line needs (sqrt(T^2 + S^2) / N where the ground pushes) within mu: held
+    where the friction exceeds mu N by no more than the grip row's smoothing and FORCE_SLACK
+    (``gap`` = mu N + smoothing - friction [N], limit_gaps'), however large the ratio where N
+    is almost 0."""
     k = int(np.argmax(grip))
-    ok = bool(grip[k] <= mu * (1 + RELATIVE_SLACK))
+    worst = int(np.argmin(gap))
+    ok = bool(gap[worst] >= -FORCE_SLACK)
     why = [] if ok else [
-        f"the line needs grip {grip[k]:.2f} > {mu:.2f} ({surface}) at t = {t[k]:.2f} s"
+        f"the line needs grip {grip[worst]:.2f} > {mu:.2f} ({surface}) at t = {t[worst]:.2f} s"
     ]  # fmt: skip
     peak = float(grip[k]) if np.isfinite(grip[k]) else None
-    return {"max": peak, "t": float(t[k]), "limit": mu, "surface": surface, "ok": ok}, why
+    return {"max": peak, "t": float(t[k]), "limit": mu, "surface": surface,
+            "excess_max_N": float(max(-gap[worst], 0.0)), "ok": ok}, why  # fmt: skip
 
 
 def _force(force: FloatArray, v_link: FloatArray, t: FloatArray, rider: riders.Rider,
@@ -220,15 +234,17 @@ def judge(d: Derived, settings: OcpSettings, x: FloatArray, u: FloatArray) -> di
     t = np.concatenate([d.t, d.stage_t.ravel()])
     q = {name: everywhere(name) for name in LIMIT_QUANTITIES}
     normal = q["normal"]
+    gaps = limit_gaps(q, rider, mu)
     checks = {
         "ground": _ground(normal, t),
         "power": _power(q["power_link"], t, rider, who),
-        "grip": _grip(np.where(normal > 0, q["grip"], -np.inf), t, mu, surface),
+        "grip": _grip(np.where(normal > 0, q["grip"], -np.inf), gaps["grip"][0], t, mu,
+                      surface),  # fmt: skip
         "force": _force(q["force_link"], q["rate_link"], t, rider, who),
         "reach": _reach(x, u, rider, who),
         "w_prime": _w_prime(s.power_link, d.t, rider, who),
     }
-    for name, (gap, scale, _) in limit_gaps(q, rider, mu).items():
+    for name, (gap, scale, _) in gaps.items():
         check, key = BINDS_KEY[name]
         checks[check][0][key] = binding(gap, t, scale)
     checks["w_prime"][0]["constrained"] = settings.limits.fatigue  # a state of the NLP

@@ -15,6 +15,7 @@ from pumptrack.casadi_model import path_step
 from pumptrack.initial_guesses import passive_guess
 from pumptrack.nlp import OcpResult
 from pumptrack.params import Params
+from pumptrack.path_constraints import GRIP_SMOOTHING
 from pumptrack.problem import OcpSettings
 
 N_Q = len(layout.PATH_QUANTITIES)
@@ -90,13 +91,17 @@ def test_each_limit_binds_and_holds_at_every_stage(free, limit: str, value: floa
     if limit == "max_power":
         got, was = stages.power_link.max(), free_stages.power_link.max()
         assert got <= value + 1e-8 and was > value
+        assert got == pytest.approx(value, rel=1e-6)  # active: the limit stops the optimum
     elif limit == "min_normal_force":
         got, was = stages.normal.min(), free_stages.normal.min()
         assert got >= value - 1e-8 and was < value
-    else:
-        got, was = stages.grip.max(), free_stages.grip.max()
-        assert got <= value + 1e-10 and was > value
-    assert got == pytest.approx(value, rel=1e-6)  # active: the limit is what stops the optimum
+        assert got == pytest.approx(value, rel=1e-6)
+    else:  # the smoothed cone: friction <= mu N + GRIP_SMOOTHING (1e-3 N on kilonewtons)
+        gap = value * stages.normal + GRIP_SMOOTHING - np.hypot(stages.along, stages.lateral)
+        assert gap.min() >= -1e-8 and free_stages.grip.max() > value
+        assert abs(gap.min()) <= 1e-6  # active [N]: the limit is what stops the optimum
+        # the friction coefficient the line needs: mu to GRIP_SMOOTHING / N (N ~ 1 kN)
+        assert stages.grip.max() == pytest.approx(value, rel=1e-5)
     assert result.x[-1, 0] < free.x[-1, 0]  # and it costs distance
 
 

@@ -26,16 +26,18 @@ from pumptrack.view.scene import compose
 VIEW_STEP = 2e-3
 
 
-def _ground(model: HybridModel, run: HybridRun) -> tuple[np.ndarray, np.ndarray]:
-    """The ground's force on the bike (n, 3) [N] and the grip it needs (n,) at every row:
-    zero in flight."""
-    force, grip = np.zeros((run.t.size, 3)), np.zeros(run.t.size)
+def _ground(model: HybridModel, run: HybridRun) -> dict[str, np.ndarray]:
+    """The ground's force on the bike (n, 3) [N], its along-track and lateral parts and the
+    grip it needs (n,) at every row: zero in flight."""
+    out = {"force": np.zeros((run.t.size, 3)),
+           **{name: np.zeros(run.t.size) for name in ("along", "lateral", "grip")}}  # fmt: skip
     ground = run.mode == GROUND
     if np.any(ground):
         x = np.array([ground_part(row) for row in run.x[ground]])
         c = dynamics.contact(x, run.u[ground], model.params, model.backend, model.track)
-        force[ground], grip[ground] = c.force, c.grip
-    return force, grip
+        for name, values in out.items():
+            values[ground] = getattr(c, name)
+    return out
 
 
 def write(
@@ -50,13 +52,15 @@ def write(
         return values_at(grid, run.t, values)
 
     l_col = layout.FLIGHT_STATE.index("l")
-    force, grip = _ground(model, run)
+    ground = {name: at(values) for name, values in _ground(model, run).items()}
     in_flight = at((run.mode != GROUND).astype(float)) > 0
     q = {"normal": np.where(in_flight, np.inf, at(np.nan_to_num(tab.normal, nan=0.0))),
-         "grip": at(grip), "power_link": at(tab.power_link), "force_link": at(tab.force_link),
+         "along": ground["along"], "lateral": ground["lateral"], "grip": ground["grip"],
+         "power_link": at(tab.power_link), "force_link": at(tab.force_link),
          "rate_link": at(run.x[:, layout.FLIGHT_STATE.index("dl")])}  # fmt: skip
     sc = compose(model.track, grid, at(run.x[:, 0]), at(run.x[:, l_col]), at(tab.speed),
-                 np.where(in_flight, 0.0, q["normal"]), at(tab.bike), at(tab.rider), at(force),
+                 np.where(in_flight, 0.0, q["normal"]), at(tab.bike), at(tab.rider),
+                 ground["force"],
                  q["power_link"], q["force_link"], model.backend,
                  rideable.marks_of(q, settings))  # fmt: skip
     page.write(out / page.FILE, sc, VIEW_STEP, heading(sc) + f" · {len(run.events)} events")
