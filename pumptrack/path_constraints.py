@@ -31,12 +31,12 @@ N_STAGES = len(STAGE_OFFSETS)
 #: The grip row's smoothing eps [N]: sqrt(T^2 + S^2) <= mu N + eps. The squared cone
 #: T^2 + S^2 <= mu^2 N^2 has a zero gradient where N = T = S = 0, which is where the ground
 #: only pushing binds over every crest (and T = S = 0 on a straight): the constraint
-#: qualification fails there and IPOPT crawls. Measured (IPOPT iterations, squared -> this
-#: row): the rollers' realistic min-time 1182 -> 144; the oval's min-time at grip 0.8,
-#: N >= 0 and asphalt 952 -> 129. eps = 1 N took 122 and 134 but moved the oval's T by
-#: 1.6 ms (1 N more friction); 1e-3 N is within 1e-6 of mu at a kilonewton. Where N stays
-#: large the squared cone was quicker (the paper's track at grip 0.2: 38 -> 67 iterations).
-GRIP_SMOOTHING = 1e-3
+#: qualification fails and IPOPT crawls. Measured (IPOPT iterations, squared -> eps = 0.03 N):
+#: the rollers' realistic min-time 1182 -> 116; the oval's min-time at grip 0.8, N >= 0 and
+#: asphalt 952 -> 126; the small-loop example's realistic min-time 280 -> 235. Smaller eps
+#: curves the row sharply at zero friction: 1e-3 N stalled on the small loop (600 iterations,
+#: defect 0.16); 1 N converged but moved the oval's T by 1.6 ms (0.03 N: 47 us).
+GRIP_SMOOTHING = 0.03
 
 
 def flight_quantities(limits: PathLimits) -> tuple[str, ...]:

@@ -9,7 +9,7 @@ l'' bounds are the ideal model's and whose strength is the ``trained`` rider's, 
 - ground: N >= 0 (the ground only pushes; GROUND_SLACK below zero allowed for the solver's
   tolerance);
 - grip: sqrt(S^2 + T^2) <= mu N where the ground pushes, to the grip row's smoothing
-  (pumptrack.path_constraints.GRIP_SMOOTHING, 1e-3 N) and FORCE_SLACK;
+  (pumptrack.path_constraints.GRIP_SMOOTHING, 0.03 N) and FORCE_SLACK;
 - power: P_link <= the rider's peak power;
 - force: the push along the link within the force-velocity profile,
   F_link <= F0 (1 - l' / v0), and the pull within the arms', F_link >= -pull;

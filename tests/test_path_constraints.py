@@ -99,9 +99,11 @@ def test_each_limit_binds_and_holds_at_every_stage(free, limit: str, value: floa
     else:  # the smoothed cone: friction <= mu N + GRIP_SMOOTHING (1e-3 N on kilonewtons)
         gap = value * stages.normal + GRIP_SMOOTHING - np.hypot(stages.along, stages.lateral)
         assert gap.min() >= -1e-8 and free_stages.grip.max() > value
-        assert abs(gap.min()) <= 1e-6  # active [N]: the limit is what stops the optimum
-        # the friction coefficient the line needs: mu to GRIP_SMOOTHING / N (N ~ 1 kN)
-        assert stages.grip.max() == pytest.approx(value, rel=1e-5)
+        # active: the limit stops the optimum (to 1e-8 of the friction's scale, mu N_max)
+        assert abs(gap.min()) <= 1e-8 * value * stages.normal.max()
+        # the friction coefficient the line needs where it binds: mu, to GRIP_SMOOTHING / N
+        k = np.unravel_index(np.argmax(stages.grip), stages.grip.shape)
+        assert value - 1e-6 <= stages.grip[k] <= value + GRIP_SMOOTHING / stages.normal[k]
     assert result.x[-1, 0] < free.x[-1, 0]  # and it costs distance
 
 
