@@ -67,7 +67,7 @@ NLP_FUNCTIONS = ("nlp_f", "nlp_g", "nlp_grad_f", "nlp_jac_g", "nlp_hess_l")
 
 class Progress(ca.Callback):
     """IPOPT iteration callback: one line per iteration (unless ``report`` is None), the
-    objective, the largest defect of the equality rows (continuity, junctions: |g - b|) and
+    objective, the largest defect of the equality rows (continuity, junctions: ``|g - b|``) and
     the largest violation of the inequality rows (limits: how far g is outside [lbg, ubg], 0
     inside); and the solver stopped when the run is asked to (:mod:`pumptrack.stop`)."""
 
