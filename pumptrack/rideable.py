@@ -81,8 +81,8 @@ Gaps = dict[str, tuple[FloatArray, float, float]]
 
 def limit_gaps(q: Mapping[str, FloatArray], rider: riders.Rider, mu: float) -> Gaps:
     """The gaps of the ground (N >= 0), the grip (where the ground pushes), the peak power and
-    the push and the pull along the link, from arrays of ``normal``, ``grip``, ``power_link``,
-    ``force_link`` and ``rate_link`` (the contact's names)."""
+    the push and the pull along the link, from arrays of ``normal``, ``along``, ``lateral``,
+    ``power_link``, ``force_link`` and ``rate_link`` (the contact's names)."""
     normal, force = q["normal"], q["force_link"]
     profile = rider.push_force * (1 - q["rate_link"] / rider.push_speed)
     return {

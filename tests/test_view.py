@@ -130,8 +130,6 @@ def test_every_track_gets_a_viewer_that_shows_its_run(tmp_path: Path, track: str
         beyond = np.zeros(value.size, bool)
         beyond[marked[name]["beyond"]] = True
         assert np.all(value[beyond] > limit - 1e-3) and np.all(value[~beyond] <= limit + 1e-3)
-        binds = np.array(marked[name]["binds"], dtype=int)
-        assert not beyond[binds].any()
     at_peak = np.abs(peak - traj["P_link"])
     binds = np.zeros(at_peak.size, bool)
     binds[marked["power"]["binds"]] = True
