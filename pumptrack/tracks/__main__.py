@@ -11,19 +11,16 @@ from __future__ import annotations
 import argparse
 import sys
 
-import numpy as np
-
 from pumptrack import layout, loss_presets, riders, tracks
+from pumptrack.tracks.arclength import arc_length
 from pumptrack.tracks.spec import MODELS
 
 
 def _facts(track: tracks.Track) -> list[str]:
     """Path length and height range measured on the jet over one lap or the length."""
-    s = np.linspace(0.0, track.extent, 4001)
-    jet = track.jet(s, 1)
-    speed = np.linalg.norm(jet[:, [layout.jet_c(1, i) for i in range(3)]], axis=1)
-    length = float(np.sum((speed[1:] + speed[:-1]) / 2 * np.diff(s)))
-    z = jet[:, layout.jet_c(0, 2)]
+    arc = arc_length(track)
+    length = float(arc.m[-1])
+    z = track.jet(arc.s, 0)[:, layout.jet_c(0, 2)]
     return [
         f"path length over {'one lap' if track.closed else 'the length'}: {length:.3f} m",
         f"height: {z.min():.3f} to {z.max():.3f} m",
