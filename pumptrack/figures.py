@@ -18,7 +18,7 @@ from matplotlib.collections import LineCollection
 from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 
-from pumptrack import derived, layout, parallel
+from pumptrack import derived, guide_figure, layout, parallel
 from pumptrack.arrays import FloatArray
 from pumptrack.evaluation import Evaluation
 from pumptrack.figure_kit import (
@@ -272,6 +272,12 @@ FIGURES: tuple[FigureSpec, ...] = (
         "track", "the track from above, the line coloured by speed, the rider; elevation", _track
     ),
     FigureSpec("contact", "normal force and lift-off, grip needed, rider power", _contact),
+    FigureSpec(
+        "guide",
+        "the pumping guide: link (coloured by phase), push, power and speed against the "
+        "distance along the line, with the track's crests, troughs and berms",
+        guide_figure.draw,
+    ),
 )
 
 def figures_for(scenarios: tuple[Scenario, ...] = ()) -> tuple[FigureSpec, ...]:

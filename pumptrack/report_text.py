@@ -9,7 +9,7 @@ from __future__ import annotations
 from functools import partial
 from pathlib import Path
 
-from pumptrack import derived
+from pumptrack import derived, guide_text
 from pumptrack.figures import captions, figures_for
 from pumptrack.params import Params
 from pumptrack.results import passive_label
@@ -232,6 +232,8 @@ def render(summary: dict, figure_names: list[str], scenarios: tuple[Scenario, ..
         embed("states", figure_names),
         embed("passive", figure_names),
     ]
+    if "guide" in summary:
+        head += ["## The pumping guide", guide_text.section(summary, figure_names, embed)]
     tail: list[str] = []
     for scenario in scenarios:
         head, more = scenario.report_sections(summary, figure_names, embed, head)

@@ -22,6 +22,8 @@ from pathlib import Path
 
 from pumptrack import (
     __version__,
+    guide,
+    guide_text,
     model_defaults,
     parallel,
     provenance,
@@ -255,16 +257,20 @@ def run(opts: dict, settings: OcpSettings) -> int:
               "IPOPT's, from the same guess (--solver chooses)", file=sys.stderr)  # fmt: skip
     summary["provenance"] = provenance.record(settings.track.spec.digest, opts.get("argv"))
     summary["model"] = opts.get("model")
+    pumping = guide.of_run(result, evaluation.optimum)
+    summary["guide"] = pumping.as_dict()
     results.write_trajectory(out / "trajectory.csv", result, evaluation.optimum)
     results.write_warm_start(out / results.WARM_START_FILE, result)
+    pumping.write_csv(out / "guide.csv")
     result_files.write_summary(out / "summary.json", summary)
-    written = ["trajectory.csv", "summary.json", results.WARM_START_FILE]
+    written = ["trajectory.csv", "guide.csv", "summary.json", results.WARM_START_FILE]
     if result.success:
         written += _views(out, opts, result, evaluation, say)
     if opts["figures"] and result.success:
         written += _figures_and_report(out, opts, result, runs, summary, evaluation, scenarios, say)
     print(table(summary, scenarios))
     print(f"wrote {', '.join(written)} to {out}/")
+    print(guide_text.line(summary))
     print(verdicts(summary))
     if outcome is not None and result.success and not outcome.exists:
         print(f"answer: {steady_summary.answer(summary['periodic'])}")
