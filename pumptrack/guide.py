@@ -15,6 +15,7 @@ says nothing. Closed tracks repeat their features lap after lap; each stretch sa
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import asdict, astuple, dataclass, fields
 from pathlib import Path
 
@@ -23,6 +24,8 @@ import numpy as np
 from pumptrack import layout, result_files
 from pumptrack.arrays import FloatArray
 from pumptrack.derived import Derived
+from pumptrack.event_rollout import HybridRun
+from pumptrack.hybrid_output import RunTable
 from pumptrack.nlp import OcpResult
 from pumptrack.tracks import Track
 from pumptrack.tracks.arclength import ArcLength, arc_length
@@ -36,6 +39,8 @@ MIN_CHANGE_M = 0.01
 #: Features closer than this along the line [m] are one place (a trough at a berm's apex).
 SAME_PLACE_M = 0.3
 PHASES = ("compress", "extend", "hold")
+#: The places a run with flight adds (pumptrack.event_rollout's event kinds).
+JUMP_KINDS = ("lift-off", "landing")
 START, END = "start", "end"
 _S, _L, _DL = (layout.STATE.index(name) for name in ("s", "l", "dl"))
 
@@ -77,6 +82,7 @@ class Guide:
     stretches: tuple[Stretch, ...]
     lap_m: float  #: one lap [m] (closed tracks), else NaN
     features: tuple[Feature, ...]  #: the track's features over one lap or the length
+    jumps: tuple[Feature, ...] = ()  #: the run's lift-offs and landings (m over the laps)
 
     def as_dict(self) -> dict:
         """summary.json's ``guide``: the stretches, and per pair of feature kinds how often
@@ -141,7 +147,8 @@ class _Mark:
 
 def _marks(passes: list[tuple[Feature, float]], lo: float, hi: float) -> list[_Mark]:
     """The run's start, the features it passes (those within SAME_PLACE_M of the one before
-    joined to it, the start's or a berm's kind winning over a roller's), and its end."""
+    joined to it, a jump's kind and place winning over the start's, a berm's kind over a
+    roller's), and its end."""
     marks = [_Mark(START, START, lo)]
     for f, at in passes:
         last = marks[-1]
@@ -149,7 +156,9 @@ def _marks(passes: list[tuple[Feature, float]], lo: float, hi: float) -> list[_M
             marks.append(_Mark(f.label, f.kind, at))
         else:
             kind = f.kind if last.kind in ("crest", "trough") else last.kind
-            marks[-1] = _Mark(f"{last.label} & {f.label}", kind, last.m)
+            jump = f.kind in JUMP_KINDS  # a jump's place is the event's, exact
+            marks[-1] = _Mark(f"{last.label} & {f.label}", f.kind if jump else kind,
+                              at if jump else last.m)  # fmt: skip
     if hi - marks[-1].m < SAME_PLACE_M and len(marks) > 1:
         marks.pop()
     return [*marks, _Mark(END, END, hi)]
@@ -192,17 +201,24 @@ class _Along:
 
 def guide(
     track: Track, t: FloatArray, x: FloatArray, push: FloatArray, power: FloatArray,
-    speed: FloatArray,
+    speed: FloatArray, events: Sequence[tuple[str, float]] = (),
 ) -> Guide:  # fmt: skip
     """The guide of a run: states x at times t, the push F_link [N], the link power [W] and
-    the bike's speed [m/s] at the same grid points."""
+    the bike's speed [m/s] at the same grid points; ``events`` the run's lift-offs and
+    landings as (kind, s), places of its own beside the track's."""
     arc = arc_length(track, reach=x[:, _S])
     m = arc.metres(x[:, _S])
     phase = phases(x[:, _DL])
     features = tuple(measure(track).features())
     along = _Along(m, t)
     lo, hi = float(m[0]), float(along.reached[-1])
-    marks = _marks(_passes(features, arc, lo, hi), lo, hi)
+    count: Counter[str] = Counter()
+    jumps = []
+    for kind, s in events:
+        count[kind] += 1
+        jumps.append(Feature(kind, s, float(arc.metres(s)), f"{kind} {count[kind]}"))
+    passes = _passes(features, arc, lo, hi) + [(f, f.m) for f in jumps if lo < f.m < hi]
+    marks = _marks(sorted(passes, key=lambda p: p[1]), lo, hi)
     stretches = []
     for start, end in zip(marks, marks[1:], strict=False):
         m0, m1 = start.m, end.m
@@ -229,7 +245,7 @@ def guide(
                 speed_to_m_s=along.at(speed, m1),
             )  # fmt: skip
         )
-    return Guide(m, phase, tuple(stretches), arc.lap_m, features)
+    return Guide(m, phase, tuple(stretches), arc.lap_m, features, tuple(jumps))
 
 
 def of_run(result: OcpResult, optimum: Derived) -> Guide:
@@ -237,3 +253,10 @@ def of_run(result: OcpResult, optimum: Derived) -> Guide:
     c = optimum.contact
     return guide(result.settings.track, result.t, result.x, c.force_link, c.power_link,
                  optimum.kin.speed)  # fmt: skip
+
+
+def of_hybrid(track: Track, run: HybridRun, tab: RunTable) -> Guide:
+    """The guide of a run with flight (its lift-offs and landings among the places)."""
+    x = run.x[:, list(layout.GROUND_IN_FLIGHT)]
+    return guide(track, run.t, x, tab.force_link, tab.power_link, tab.speed,
+                 [(e.kind, e.s) for e in run.events])  # fmt: skip

@@ -7,19 +7,23 @@ coach compares the laps at the same place; open tracks against the distance from
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from pumptrack import guide
+from pumptrack import guide, layout
 from pumptrack.arrays import FloatArray
 from pumptrack.figure_kit import BOUND, OPTIMUM, FigureData, frame, legend_below
+from pumptrack.tracks.features import Feature
 
 PHASE_COLOURS = {"compress": "#2166ac", "extend": "#d6604d", "hold": "0.55"}
 #: How each feature kind is drawn: line style and colour.
 FEATURE_STYLE = {
     "crest": ("-", "0.45"), "trough": (":", "0.45"), "berm entry": ("--", "#1b9e77"),
     "apex": ("-", "#1b9e77"), "berm exit": ("-.", "#1b9e77"),
+    "lift-off": ("-", "#b2182b"), "landing": ("--", "#b2182b"),
 }  # fmt: skip
 
 
@@ -41,46 +45,57 @@ def _values(g: guide.Guide, values: FloatArray) -> FloatArray:
     return np.insert(values.astype(float), wrap, np.nan)
 
 
-def _features(ax: Axes, g: guide.Guide, labelled: bool) -> None:
-    """The features as vertical lines, one legend entry per kind, labels on the top panel."""
+def _features(ax: Axes, features: tuple[Feature, ...], labelled: bool) -> None:
+    """The features as vertical lines, one legend entry per kind (on the top panel)."""
     seen: set[str] = set()
-    for f in g.features:
+    for f in features:
         style, colour = FEATURE_STYLE[f.kind]
         ax.axvline(f.m, ls=style, color=colour, lw=0.8, alpha=0.8,
                    label=f.kind if labelled and f.kind not in seen else None)  # fmt: skip
         seen.add(f.kind)
 
 
-def draw(d: FigureData) -> Figure:
-    """The guide figure of a solve."""
-    r, o = d.result, d.evaluation.optimum
-    g = guide.of_run(r, o)
+def figure(
+    g: guide.Guide, link_length: FloatArray, push: FloatArray, power: FloatArray,
+    speed: FloatArray, l_bounds: tuple[float, float],
+) -> Figure:  # fmt: skip
+    """The guide figure of a run: its guide and, at the same grid points, the link [m], the
+    push [N], the link power [W] and the bike's speed [m/s]."""
     x = _along(g)
     fig = Figure(figsize=(7.6, 7.4))
     axes = fig.subplots(4, 1, sharex=True)
-    link, push, power, speed = axes
-    l_values = _values(g, r.x[:, 2])
+    top, middle, low, bottom = axes
+    l_values = _values(g, link_length)
     for name, colour in PHASE_COLOURS.items():
         mask = _values(g, np.array([p == name for p in g.phase], dtype=float)) == 1.0
         # a phase's points joined only with their neighbours of the same phase
-        link.plot(x, np.where(mask, l_values, np.nan), color=colour, lw=2.0, label=name)
-    lo, hi = r.settings.l_bounds
-    link.axhline(lo, color=BOUND, ls="--", lw=0.8)
-    link.axhline(hi, color=BOUND, ls="--", lw=0.8, label="the rider's link range")
-    link.set(ylabel="link l [m]", title="Link length: short = compressed, long = extended")
-    c = o.contact
-    push.plot(x, _values(g, c.force_link), color=OPTIMUM)
-    push.set(ylabel="push [N]", title="The rider's push along the link (< 0: a pull)")
-    power.plot(x, _values(g, c.power_link), color=OPTIMUM)
-    power.set(ylabel="power [W]", title="Link power (> 0: the rider puts energy in)")
-    speed.plot(x, _values(g, o.kin.speed), color=OPTIMUM)
-    where = "distance within the lap from s = 0 [m]" if not np.isnan(g.lap_m) else \
-        "distance along the line [m]"  # fmt: skip
-    speed.set(ylabel="speed [m/s]", xlabel=where, title="Bike speed")
+        top.plot(x, np.where(mask, l_values, np.nan), color=colour, lw=2.0, label=name)
+    top.axhline(l_bounds[0], color=BOUND, ls="--", lw=0.8)
+    top.axhline(l_bounds[1], color=BOUND, ls="--", lw=0.8, label="the rider's link range")
+    top.set(ylabel="link l [m]", title="Link length: short = compressed, long = extended")
+    middle.plot(x, _values(g, push), color=OPTIMUM)
+    middle.set(ylabel="push [N]", title="The rider's push along the link (< 0: a pull)")
+    low.plot(x, _values(g, power), color=OPTIMUM)
+    low.set(ylabel="power [W]", title="Link power (> 0: the rider puts energy in)")
+    bottom.plot(x, _values(g, speed), color=OPTIMUM)
+    closed = not np.isnan(g.lap_m)
+    where = "distance within the lap from s = 0 [m]" if closed else "distance along the line [m]"
+    bottom.set(ylabel="speed [m/s]", xlabel=where, title="Bike speed")
+    jumps = tuple(replace(f, m=float(np.mod(f.m, g.lap_m)) if closed else f.m) for f in g.jumps)
     for k, ax in enumerate(axes):
-        _features(ax, g, labelled=k == 0)
-    if not np.isnan(g.lap_m):
-        link.set_xlim(0.0, g.lap_m)
-    bottom = legend_below(fig, [link], ncols=5)
-    frame(fig, bottom=0.44 + bottom)
+        _features(ax, (*g.features, *jumps), labelled=k == 0)
+    if closed:
+        top.set_xlim(0.0, g.lap_m)
+    else:
+        top.set_xlim(float(g.m[0]), float(np.max(g.m)))
+    bottom_in = legend_below(fig, [top], ncols=5)
+    frame(fig, bottom=0.44 + bottom_in)
     return fig
+
+
+def draw(d: FigureData) -> Figure:
+    """The guide figure of a solve."""
+    r, o = d.result, d.evaluation.optimum
+    c = o.contact
+    return figure(guide.of_run(r, o), r.x[:, layout.STATE_L], c.force_link, c.power_link,
+                  o.kin.speed, r.settings.l_bounds)  # fmt: skip

@@ -15,8 +15,10 @@ import matplotlib as mpl
 import numpy as np
 from matplotlib.figure import Figure
 
+from pumptrack import guide_figure, layout
 from pumptrack.event_rollout import FLIGHT, LANDING, LIFT_OFF, HybridRun
 from pumptrack.figure_kit import STYLE, save
+from pumptrack.guide import Guide
 from pumptrack.hybrid_model import HybridModel
 from pumptrack.hybrid_output import RunTable
 
@@ -155,3 +157,13 @@ def write_rides(out: Path, model: HybridModel, rides: list[tuple[str, HybridRun,
     """The comparison figure as ``<stem>.png`` (and .svg) in ``out``; the names written."""
     with mpl.rc_context(STYLE):
         return save(draw_rides(model, rides), out, stem)
+
+
+def write_guide(out: Path, pumping: Guide, run: HybridRun, tab: RunTable,
+                l_bounds: tuple[float, float]) -> list[str]:  # fmt: skip
+    """guide.png of a run with flight (pumptrack.guide_figure); the names written."""
+    l_col = layout.FLIGHT_STATE.index("l")
+    with mpl.rc_context(STYLE):
+        fig = guide_figure.figure(pumping, run.x[:, l_col], tab.force_link, tab.power_link,
+                                  tab.speed, l_bounds)  # fmt: skip
+        return save(fig, out, "guide")

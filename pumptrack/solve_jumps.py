@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pumptrack import hybrid_output, ocp, provenance, result_files
+from pumptrack import guide, guide_text, hybrid_output, ocp, provenance, result_files
 from pumptrack.cli_common import InputError
 from pumptrack.event_rollout import H_DEFAULT, HybridRun, HybridSettings
 from pumptrack.hybrid_model import HybridModel, flight_unsupported
@@ -177,8 +177,15 @@ def _t(v: float | None, form: str = ".6f", missing: str = "infeasible") -> str:
 
 def report(summary: dict, figures: list[str]) -> str:
     """report.md: the terminal lines and the ride_figures."""
-    images = "".join(f"\n![{name}]({name})\n" for name in figures if name.endswith(".png"))
-    return f"# Minimum time with jumps\n\n```\n{table(summary)}\n```\n{images}"
+    rides = [n for n in figures if n.endswith(".png") and n != "guide.png"]
+    images = "".join(f"\n![{name}]({name})\n" for name in rides)
+    head = f"# Minimum time with jumps\n\n```\n{table(summary)}\n```\n{images}"
+    return f"{head}\n## The pumping guide\n\n{guide_text.section(summary, figures, _embed)}\n"
+
+
+def _embed(stem: str, names: list[str]) -> str:
+    """The guide figure's embed in report.md (when drawn)."""
+    return f"![{stem}]({stem}.png)" if f"{stem}.png" in names else "*(guide figure not drawn)*"
 
 
 def _viewer(out: Path, model: HybridModel, sol: JumpSolution, settings: OcpSettings) -> list[str]:
@@ -214,11 +221,13 @@ def run(opts: dict, settings: OcpSettings) -> int:
     summary = summarize(model, sol, settings, _ground_only(settings, opts["backend"]),
                         opts.get("argv"))  # fmt: skip
     summary["wall_seconds"] = time.perf_counter() - start
-    hybrid_output.write_trajectory(
-        out / "trajectory.csv", model, sol.run, hybrid_output.table(model, sol.run)
-    )
+    tab = hybrid_output.table(model, sol.run)
+    pumping = guide.of_hybrid(settings.track, sol.run, tab)
+    summary["guide"] = pumping.as_dict()
+    hybrid_output.write_trajectory(out / "trajectory.csv", model, sol.run, tab)
+    pumping.write_csv(out / "guide.csv")
     result_files.write_summary(out / "summary.json", summary)
-    written = ["trajectory.csv", "summary.json"]
+    written = ["trajectory.csv", "guide.csv", "summary.json"]
     written += _viewer(out, model, sol, settings)
     if opts["figures"]:
         # lazy: matplotlib (0.5 s to import), only for a run with figures
@@ -230,10 +239,12 @@ def run(opts: dict, settings: OcpSettings) -> int:
         names = ride_figures.write_rides(
             out, model, [(n, r, hybrid_output.table(model, r)) for n, r in rides]
         )
+        names += ride_figures.write_guide(out, pumping, sol.run, tab, settings.l_bounds)
         (out / "report.md").write_text(report(summary, names), encoding="utf-8")
         written += [*names, "report.md"]
     print(table(summary))
     print(f"wrote {', '.join(written)} to {out}/")
+    print(guide_text.line(summary))
     if not (sol.result.success and sol.consistent):
         print("error: no consistent optimum (see summary.json, sequences)", file=sys.stderr)
         return 1

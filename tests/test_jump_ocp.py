@@ -26,6 +26,7 @@ from pumptrack import (
 from pumptrack.event_rollout import FLIGHT, GROUND, LANDING
 from pumptrack.hybrid_model import HybridModel
 from pumptrack.problem import OcpSettings
+from pumptrack.tracks.arclength import arc_length
 from pumptrack.scenarios import roller_benchmark as bench
 from tests.test_view import _ride_data
 
@@ -167,6 +168,16 @@ def test_command_line_writes_a_replayable_optimum(tmp_path, capsys) -> None:
     assert peak > 1200.0 and marked["power"]["beyond"]  # is marked where it is beyond 1.2 kW
     header = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
     assert header[:2] == ["t", "phase"]
+    # the guide's stretches end at the run's lift-offs and landings, where the events are
+    arc = arc_length(tracks.load("rollers"), reach=[e["s"] for e in summary["events"]])
+    ends = {r["end"]: r["to_m"] for r in summary["guide"]["stretches"]}
+    assert summary["events"] and (out / "guide.csv").exists()
+    count: dict[str, int] = {}
+    for e in summary["events"]:
+        count[e["kind"]] = count.get(e["kind"], 0) + 1
+        label = f"{e['kind']} {count[e['kind']]}"
+        at = next(m for name, m in ends.items() if label in name)
+        assert at == pytest.approx(float(arc.metres(e["s"])), abs=1e-9)
     h = summary["replay"]["h"]
     again = tmp_path / "replay"
     assert simulate.main(["--scenario", "roller-benchmark", "--jumps", "--quiet",
