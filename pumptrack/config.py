@@ -20,6 +20,7 @@ from pumptrack.layout import PARAM_NAMES
 from pumptrack.options import (
     CHOICE,
     CONFIG,
+    EXPRESSIONS,
     FLAG,
     NUMBERS,
     PATH,
@@ -39,6 +40,8 @@ def _what(o: Option) -> str:
     """What a value of ``o`` must be, as an error message says it."""
     if o.kind == NUMBERS:
         return f"{o.count} numbers"
+    if o.kind == EXPRESSIONS:
+        return f"{o.count} numbers or expressions"
     return {ONE_NUMBER: NUMBER, TABLE: "a table of numbers", PATH: "text",
             FLAG: "true or false"}.get(o.kind, o.kind)  # fmt: skip
 
@@ -76,6 +79,10 @@ def _check(key: str, value: Any) -> bool:
         return _number(value)
     if o.kind == NUMBERS:
         return isinstance(value, list) and len(value) == o.count and all(map(_number, value))
+    if o.kind == EXPRESSIONS:
+        return isinstance(value, list) and len(value) == o.count and all(
+            _number(v) or (isinstance(v, str) and v.strip() != "") for v in value
+        )
     if o.kind in (TEXT, PATH):
         return isinstance(value, str)
     if o.kind == TABLE:

@@ -10,7 +10,9 @@ config schema with its checks and plausibility warnings (:mod:`pumptrack.cli_com
   and its key in a config file, the name with underscores unless stated (``--cda``: ``CdA``, the
   model's own name; ``--no-figures``: ``figures``, a config file taking ``no_figures`` too).
 - ``kind``: :data:`NUMBER`, :data:`WHOLE`, :data:`NUMBERS` (``count`` of them; None: one or
-  more), :data:`TEXT`, :data:`PATH` (text naming a file or folder), :data:`CHOICE` (one of
+  more), :data:`EXPRESSIONS` (as NUMBERS, each a number or an expression in the track's
+  parameters and ``l_min``, ``l_mid``, ``l_max``: :mod:`pumptrack.tracks.start`),
+  :data:`TEXT`, :data:`PATH` (text naming a file or folder), :data:`CHOICE` (one of
   ``choices``), :data:`FLAG` (given or not: the key becomes ``not default``; a config's
   true or false), :data:`TABLE` (``NAME=VALUE``, repeatable; a config's table of numbers).
 - ``choices``: empty for a CHOICE whose choices are defined above this layer (the objectives,
@@ -49,8 +51,8 @@ SWEEP_RUN, SWEEP_PLOT, VIEW, PLOTS, REPORT = "sweep run", "sweep plot", "view", 
 FOLDER = (VIEW, PLOTS, REPORT)
 #: The kinds of value.
 NUMBER, WHOLE, NUMBERS, TEXT, PATH = "number", "whole number", "numbers", "text", "path"
-CHOICE, FLAG, TABLE = "choice", "flag", "table"
-KINDS = (NUMBER, WHOLE, NUMBERS, TEXT, PATH, CHOICE, FLAG, TABLE)
+CHOICE, FLAG, TABLE, EXPRESSIONS = "choice", "flag", "table", "expressions"
+KINDS = (NUMBER, WHOLE, NUMBERS, EXPRESSIONS, TEXT, PATH, CHOICE, FLAG, TABLE)
 
 #: A setting of the problem: solve, its config file and a sweep's [base] and axes.
 PROBLEM = (SOLVE, CONFIG, SWEEP)
@@ -319,9 +321,10 @@ ALL: tuple[Option, ...] = (
     ),
     Option(
         "x0",
-        NUMBERS,
+        EXPRESSIONS,
         "initial state: s, s' [1/s] in the track's coordinate (paper: phi [rad]), "
-        "l [m], l' [m/s] (paper: 0, pi/3, (l_min + l_max)/2, 0)",
+        "l [m], l' [m/s], each a number or an expression in the track's parameters and l_min, "
+        "l_mid, l_max (paper: 0 pi/3 l_mid 0)",
         EVERYWHERE,
         count=4,
         metavar=("S", "DS", "L", "DL"),
@@ -330,9 +333,28 @@ ALL: tuple[Option, ...] = (
         per_command={
             SIMULATE: {
                 "help": "start: s, s', l [m], l' [m/s] on the ground, or s, s', gap [m], "
-                "gap' [m/s], l, l' in the air (default: the track's)",
+                "gap' [m/s], l, l' in the air, each a number or an expression in the track's "
+                "parameters and l_min, l_mid, l_max (default: the track's)",
                 "count": None,
                 "metavar": "X",
+            }
+        },
+    ),
+    Option(
+        "v0",
+        NUMBER,
+        "start speed along the line [m/s]: s' = V / |c'(s0)| at the start's s0 whatever the "
+        "track's coordinate; replaces the s' of --x0 (default: the track's)",
+        EVERYWHERE,
+        unit="m/s",
+        metavar="V",
+        group="problem",
+        setting="v0",
+        plausible=Range(0.5, 25.0, "pump-track riders go 2-15 m/s (km/h are 3.6 times more)"),
+        per_command={
+            SIMULATE: {
+                "help": "start speed along the line [m/s]: replaces the s' of --x0 by "
+                "V / |c'(s0)| (default: the track's)"
             }
         },
     ),
@@ -760,9 +782,9 @@ def _argument(opt: Option, facts: Mapping[str, Any], defaults: bool) -> dict[str
     elif opt.kind == TABLE:
         kw["action"] = "append"
     else:
-        kw["type"] = {NUMBER: float, NUMBERS: float, WHOLE: int,
+        kw["type"] = {NUMBER: float, NUMBERS: float, WHOLE: int, EXPRESSIONS: str,
                       PATH: Path}.get(opt.kind)  # fmt: skip
-    if opt.kind == NUMBERS:
+    if opt.kind in (NUMBERS, EXPRESSIONS):
         kw["nargs"] = opt.count or "+"
     if opt.kind == CHOICE:
         kw["choices"] = opt.choices

@@ -20,6 +20,7 @@ from pumptrack.nlp import OcpResult
 from pumptrack.params import Params
 from pumptrack.rollout import simulate
 from pumptrack.tracks import Track
+from pumptrack.tracks.start import l_names
 from pumptrack.trajectory import Trajectory, time_to_reach
 
 #: How much longer than the optimum's horizon a passive run may take before it counts as stalled.
@@ -47,11 +48,11 @@ def passive_runs(
     backend: str = "native",
     track: Track | None = None,
 ) -> list[PassiveRun]:
-    """Roll-outs with u = 0 from l0 in {l_min, (l_min + l_max)/2, l_max}."""
-    lo, hi = l_bounds
+    """Roll-outs with u = 0 from l0 in {l_min, (l_min + l_max)/2, l_max}
+    (:func:`pumptrack.tracks.start.l_names`)."""
     n = int(np.ceil(HORIZON_FACTOR * T / h))
     runs = []
-    for label, l0 in (("l_min", lo), ("l_mid", (lo + hi) / 2), ("l_max", hi)):
+    for label, l0 in l_names(l_bounds).items():
         start = np.array(x0, dtype=float)
         start[layout.STATE_L], start[layout.STATE_L + 1] = l0, 0.0
         traj = simulate(start, np.zeros(n), h, params, backend, track)

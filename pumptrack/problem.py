@@ -14,13 +14,11 @@ import math
 from dataclasses import dataclass, field, fields
 from typing import Any
 
-import numpy as np
-
 from pumptrack import layout
 from pumptrack.limits import PathLimits
 from pumptrack.params import Params
 from pumptrack.riders import Rider
-from pumptrack.tracks import Track, TrackError, default
+from pumptrack.tracks import Track, TrackError, default, start
 
 #: The objectives (:mod:`pumptrack.objectives` transcribes each).
 KINDS = ("distance", "min-time", "laps", "periodic")
@@ -41,8 +39,8 @@ SOLVERS = ("ipopt", "fatrop")
 DEFAULT_SOLVER = {"distance": "ipopt", "min-time": "fatrop", "laps": "fatrop", "periodic": "ipopt"}
 #: periodic's two modes: a mean power budget, or a lap time.
 PERIODIC_MODES = ("power", "lap_time")
-#: Settings for a track whose file has no [defaults] for them: the paper's OCP, and a start at
-#: FALLBACK_SPEED along the track with l in the middle of its bounds.
+#: Settings for a track whose file has no [defaults] for them: the paper's OCP (the start's:
+#: pumptrack.tracks.start).
 FALLBACK: dict[str, Any] = {
     "T": 5.0,
     "h": 0.01,
@@ -50,7 +48,6 @@ FALLBACK: dict[str, Any] = {
     "l_bounds": (0.278028432325324, 0.595589962783839),
     "u_bounds": (-8.66483516272901, 30.1478116762068),
 }
-FALLBACK_SPEED = 5.0  #: [m/s]
 #: The settings a track's [defaults] (then FALLBACK) supply when not given (x0 too, resolved
 #: against the l bounds in use).
 TRACK_DEFAULTED = ("T", "h", "l_bounds", "u_bounds", "q")
@@ -103,8 +100,11 @@ class OcpSettings:
     l_bounds: tuple[float, float] = TRACK_DEFAULT  #: [m]
     u_bounds: tuple[float, float] = TRACK_DEFAULT  #: [m/s^2]
     q: tuple[float, float, float, float] = TRACK_DEFAULT  #: linear state weights (distance)
-    #: initial state (s, s', l [m], l' [m/s]) in the track's coordinate
-    x0: tuple[float, float, float, float] | None = None
+    #: initial state (s, s', l [m], l' [m/s]) in the track's coordinate; entries may be text,
+    #: expressions in the track's parameters and l_min, l_mid, l_max (pumptrack.tracks.start)
+    x0: tuple[float | str, float | str, float | str, float | str] | None = None
+    #: the start speed along the line [m/s]: replaces x0's s' by v0 / ``|c'(s0)|``
+    v0: float | None = None
     params: Params = field(default_factory=Params)
     track: Track = field(default_factory=default)
     hessian: str = "exact"  #: "exact" or "limited-memory"
@@ -171,7 +171,7 @@ class OcpSettings:
         object.__setattr__(self, "q", q)
         # x0 stays as given (None: the track's default, resolved against these l bounds), so
         # that with_(l_bounds=...) moves a default l0 with the bounds.
-        object.__setattr__(self, "_initial_state", self._initial(defaults.get("x0")))
+        object.__setattr__(self, "_initial_state", self._initial())
         lo, hi = self.l_bounds
         l0 = self.initial_state[layout.STATE_L]
         if not lo <= l0 <= hi:
@@ -293,22 +293,14 @@ class OcpSettings:
             raise ValueError("fatrop needs the exact Hessian (hessian = exact)")
         object.__setattr__(self, "solver", solver)
 
-    def _initial(self, default: Any) -> tuple[float, float, float, float]:
-        """x0 as given, else the track's default (``l_mid`` = the l bounds' midpoint), else a
-        start at FALLBACK_SPEED with l in the middle of its bounds."""
-        if self.x0 is not None:
-            x0 = tuple(float(v) for v in self.x0)
-            if len(x0) != layout.N_STATE or not all(math.isfinite(v) for v in x0):
-                raise ValueError(f"x0 must be 4 finite numbers, got {self.x0!r}")
-            return x0  # type: ignore[return-value]
-        if default is not None:
-            try:
-                return self.track.resolve_x0(default, self.l_bounds)  # type: ignore[return-value]
-            except TrackError as exc:
-                raise ValueError(str(exc)) from exc
-        tangent = self.track.jet(np.zeros(1), 1)[0, [layout.jet_c(1, i) for i in range(3)]]
-        ds0 = FALLBACK_SPEED / float(np.linalg.norm(tangent))
-        return (0.0, ds0, sum(self.l_bounds) / 2, 0.0)
+    def _initial(self) -> tuple[float, float, float, float]:
+        """x0 as given, else the track's default, at v0 if given (:mod:`pumptrack.tracks.start`:
+        ``l_mid`` and the others are the l bounds')."""
+        try:
+            state = start.initial_state(self.track, self.l_bounds, self.x0, self.v0)
+        except TrackError as exc:
+            raise ValueError(str(exc)) from exc
+        return state  # type: ignore[return-value]
 
     def with_(self, **changes: Any) -> OcpSettings:
         """These settings with some changed; the ones that came from the track's defaults or
@@ -353,13 +345,16 @@ class OcpSettings:
         return self._initial_state  # type: ignore[attr-defined]
 
     def as_dict(self) -> dict:
-        """All settings, JSON-ready; the track as its summary (name, hash, parameters)."""
+        """All settings, JSON-ready; the track as its summary (name, hash, parameters); x0 as
+        resolved (v0 in it) and ``v0_m_s``, the start's speed along the line [m/s]."""
         d = {
             f.name: getattr(self, f.name)
             for f in fields(self)
             if f.name not in ("params", "track", "rider")
         }
-        d["x0"] = list(self.initial_state)
+        d["x0"] = list(self.initial_state)  # v0 is in it: v0_m_s records the speed
+        d["v0_m_s"] = start.speed_along_line(self.track, self.initial_state)
+        del d["v0"]
         d["params"] = self.params.as_dict()
         d["rider"] = None if self.rider is None else self.rider.as_dict()
         d["track"] = self.track.as_dict()

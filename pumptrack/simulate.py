@@ -17,7 +17,15 @@ import time
 
 import numpy as np
 
-from pumptrack import __version__, hybrid_output, input_schedule, provenance, result_files, tracks
+from pumptrack import (
+    __version__,
+    hybrid_output,
+    input_schedule,
+    layout,
+    provenance,
+    result_files,
+    tracks,
+)
 from pumptrack.cli_common import (
     InputError,
     OneLineParser,
@@ -36,7 +44,9 @@ from pumptrack.event_rollout import (
 )
 from pumptrack.hybrid_model import HybridModel, flight_unsupported
 from pumptrack.options import SIMULATE
+from pumptrack.problem import FALLBACK
 from pumptrack.scenarios.registry import SCENARIOS
+from pumptrack.tracks import start
 
 
 def parser() -> argparse.ArgumentParser:
@@ -58,11 +68,9 @@ def _resolve(args: argparse.Namespace) -> tuple[HybridModel, np.ndarray, HybridS
         track = tracks.load(given.get("track", tracks.DEFAULT_TRACK), param_overrides(args.param))
         params = model_params(given)
         defaults = track.defaults_raw()
-        if given.get("x0") is not None:
-            x0 = given["x0"]
-        else:
-            x0 = track.resolve_x0(defaults.get("x0", [0.0, 1.0, "l_mid", 0.0]),
-                                  defaults.get("l_bounds", [0.3, 0.5]))  # fmt: skip
+        x0 = start.initial_state(track, defaults.get("l_bounds", FALLBACK["l_bounds"]),
+                                 given.get("x0"), given.get("v0"),
+                                 (layout.N_STATE, layout.N_FLIGHT))  # fmt: skip
         xf, mode = start_state(x0)
         target = args.target
         if target is None and args.t_end is None:

@@ -223,7 +223,7 @@ def verdicts(summary: dict) -> str:
 def run(opts: dict, settings: OcpSettings) -> int:
     """Solve, compare, write the files; the exit status."""
     checked = {**settings.params.as_dict(), "l_bounds": settings.l_bounds,
-               "u_bounds": settings.u_bounds}  # fmt: skip
+               "u_bounds": settings.u_bounds, "v0": settings.v0}  # fmt: skip
     if not settings.free_time:
         checked["T"] = settings.T
     for warning in implausible(checked):

@@ -61,7 +61,7 @@ def test_a_parser_takes_exactly_the_tables_options(command: str) -> None:
             assert action.help == opt.help
         if opt.kind == options.CHOICE:
             assert tuple(action.choices or ()) == opt.choices
-        if opt.kind == options.NUMBERS:
+        if opt.kind in (options.NUMBERS, options.EXPRESSIONS):
             assert action.nargs == (opt.count or "+")
         assert action.required == (opt.required or opt.positional)
 
@@ -85,6 +85,9 @@ def test_config_takes_exactly_the_tables_keys(tmp_path: Path) -> None:
             lines.append(f'{key} = "{o.choices[0]}"')
         elif o.kind == options.NUMBERS:
             lines.append(f"{key} = [{', '.join(['1.0'] * (o.count or 1))}]")
+        elif o.kind == options.EXPRESSIONS:  # numbers and expressions in the l bounds
+            entries = ["1.0", "'l_mid'"] * (o.count or 2)
+            lines.append(f"{key} = [{', '.join(entries[: o.count or 2])}]")
         else:
             lines.append(f"{key} = {sample[o.kind]}")
     every = tmp_path / "every.toml"

@@ -128,8 +128,7 @@ def _setting_names(table: dict[str, Any], where: str) -> list[tuple[str, Any]]:
         if base not in SCHEMA:
             raise SweepError(f"{where}: unknown setting '{key}' (settings: {', '.join(SCHEMA)})")
         if element:
-            what = SCHEMA[base][0]
-            size = int(what.split()[0]) if what.endswith(" numbers") else 0
+            size = KEYS[base].count or 0
             if int(element.group(2)) >= size:
                 raise SweepError(f"{where}: '{key}': {base} has no element {element.group(2)}")
         named.append((key, value))

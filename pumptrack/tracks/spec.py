@@ -10,8 +10,12 @@ Keys (see the README for a worked file):
 - ``rider``: "normal" (default), "vertical", "samples" (the CSV's nx,ny,nz) or three expressions.
   ``flip_normal`` reverses the surface normal, which otherwise points up at the start.
 - ``[parameters]`` (numbers, overridable at run time), ``[units]``, ``[definitions]`` (named
-  sub-expressions, each may use the ones before it) and ``[defaults]`` (T, h, x0, q, l_bounds,
-  u_bounds for ``solve --track``).
+  sub-expressions, each may use the ones before it) and ``[defaults]`` (T, h, x0, v0, q,
+  l_bounds, u_bounds for ``solve --track``). ``x0 = [s, s', l, l']``: numbers or expressions in
+  the parameters and ``l_min``, ``l_mid``, ``l_max`` (the l bounds in use and their middle);
+  ``v0``: the start speed along the line [m/s], a positive number that replaces x0's s' by
+  ``v0 / |c'(s0)|`` (with no x0: the start s = 0, l = l_mid, l' = 0), as ``--v0`` does
+  (:mod:`pumptrack.tracks.start`).
 
 Every error is a :class:`TrackError` with one line naming the file, the key and the problem.
 """
@@ -34,7 +38,7 @@ MAX_NAMES = 64
 MAX_HARMONICS = 200
 GEOMETRIES = ("surface", "centreline", "samples")
 RIDER_MODELS = ("normal", "vertical", "samples")
-DEFAULT_KEYS = ("T", "h", "x0", "q", "l_bounds", "u_bounds", "model", "surface")
+DEFAULT_KEYS = ("T", "h", "x0", "v0", "q", "l_bounds", "u_bounds", "model", "surface")
 #: [defaults] keys that name something (pumptrack.model_defaults checks the names they give).
 DEFAULT_NAMES = ("model", "surface")
 #: The models a track's [defaults] may declare (pumptrack.model_defaults: what each means);
@@ -84,6 +88,17 @@ class TrackSpec:
 
 def _fail(source: str, key: str | None, message: str) -> TrackError:
     return TrackError(f"{source}: key '{key}': {message}" if key else f"{source}: {message}")
+
+
+def start_speed(value: Any, where: str) -> float:
+    """A start speed along the line [m/s] (``--v0``, ``[defaults] v0``) as a float; TrackError
+    unless it is a positive finite number (``where`` starts the message)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise TrackError(f"{where}: the start speed must be a number [m/s], got {value!r}")
+    if not (math.isfinite(value) and value > 0):
+        raise TrackError(f"{where}: the start speed must be positive and finite [m/s], "
+                         f"got {value!r}")
+    return float(value)
 
 
 def _text(data: dict, key: str, source: str, default: str | None = None) -> str | None:
@@ -267,6 +282,8 @@ def read(path: Path, source: str | None = None) -> TrackSpec:
     for key in DEFAULT_NAMES:
         if key in defaults and not isinstance(defaults[key], str):
             raise _fail(source, f"defaults.{key}", f"must be a name, got {defaults[key]!r}")
+    if "v0" in defaults:
+        start_speed(defaults["v0"], f"{source}: key 'defaults.v0'")
     if defaults.get("surface", loss_presets.DEFAULT_SURFACE) not in loss_presets.SURFACES:
         surfaces = ", ".join(loss_presets.SURFACES)
         raise _fail(source, "defaults.surface", f"must be one of {surfaces}")

@@ -9,7 +9,6 @@ the library (``pt_geometry_add``); in Python, a function of a math namespace.
 
 from __future__ import annotations
 
-import math
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -20,7 +19,6 @@ import numpy as np
 from pumptrack import layout, native
 from pumptrack.arrays import FloatArray
 from pumptrack.tracks import compose, fourier
-from pumptrack.tracks.expressions import evaluate
 from pumptrack.tracks.spec import TrackError, TrackSpec
 
 FOURIER_SYMBOL = "pt_jet_fourier"
@@ -96,27 +94,9 @@ class Track:
         return lib, _register(lib, self.jet_symbol, self.data)
 
     def defaults_raw(self) -> dict[str, Any]:
-        """The track's [defaults] as written (x0 resolved by :meth:`resolve_x0`)."""
+        """The track's [defaults] as written (x0 and v0 resolved by
+        :func:`pumptrack.tracks.start.initial_state`)."""
         return dict(self.spec.defaults)
-
-    def resolve_x0(self, x0: Any, l_bounds: Any) -> tuple[float, ...]:
-        """x0 entries as numbers; strings are expressions in the parameters and ``l_mid``."""
-        where = self.spec.where("defaults.x0")
-        if not (isinstance(x0, list) and len(x0) == layout.N_STATE):
-            raise TrackError(f"{where}: must be a list of {layout.N_STATE} entries (s, s', l, l')")
-        names = dict(self.values)
-        if l_bounds is not None:
-            names["l_mid"] = (float(l_bounds[0]) + float(l_bounds[1])) / 2
-        out = []
-        for value in x0:
-            if isinstance(value, str):
-                value = evaluate(value, names, where)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise TrackError(f"{where}: {value!r} is not a number")
-            if not math.isfinite(value):
-                raise TrackError(f"{where}: entries must be finite constants")
-            out.append(float(value))
-        return tuple(out)
 
     def as_dict(self) -> dict[str, Any]:
         """What summary.json records of the track."""
