@@ -2,13 +2,16 @@
 
 Every row of trajectory.csv is a state of the run in SI units; an event gives two rows at its
 time, before and after (their ``phase`` differs, or at a rebound the gap rate). The columns are
-``t,phase,<s>,d<s>,gap,dgap,l,dl,u,bike_x,bike_z,rider_x,rider_z,speed,N,P,K,U,E`` (named after
-the track's coordinate: ``t,phase,x,dx,...`` on the rollers); ``N`` is empty in flight, ``u`` is
-held from its row on, ``P`` is the rider's power on K + U (on the ground the link power
-``(F_r . n) l'``, in flight that of the force pair ``F_r . (v_r - v_b)``). summary.json holds the
-phases, the events with the energy each one changed, the time to the target and the energy
-account (the rider's work and the rolling and air losses by the trapezoidal rule over each
-step, with the step's u at both ends).
+``t,phase,<s>,dist_m,d<s>,gap,dgap,l,dl,u,bike_x,bike_z,rider_x,rider_z,speed,N,P,K,U,E`` (named
+after the track's coordinate: ``t,phase,x,dist_m,dx,...`` on the rollers; ``dist_m`` the
+distance along the line from s = 0 to s, in flight to the point under the bike); ``N`` is empty
+in flight, ``u`` is held from its row on, ``P`` is the rider's power on K + U (on the ground the
+link power ``(F_r . n) l'``, in flight that of the force pair ``F_r . (v_r - v_b)``).
+summary.json holds the phases and the events (their s also in metres along the line:
+``s0_m``, ``s1_m``, ``s_m``) with the energy each event changed, the time to the target, the
+run's metre forms (``s_final_m``, ``distance_m``, ``target_m``, ``lap_m``, and ``v0_m_s``, the
+start's speed along the line) and the energy account (the rider's work and the rolling and air
+losses by the trapezoidal rule over each step, with the step's u at both ends).
 """
 
 from __future__ import annotations
@@ -22,6 +25,8 @@ from pumptrack import dynamics, layout, result_files
 from pumptrack.event_rollout import FLIGHT, GROUND, LANDING, HybridRun, HybridSettings
 from pumptrack.hybrid_model import HybridModel
 from pumptrack.result_files import Column
+from pumptrack.tracks import start
+from pumptrack.tracks.arclength import arc_length
 
 
 @dataclass(frozen=True)
@@ -98,25 +103,26 @@ def table(model: HybridModel, run: HybridRun) -> RunTable:
 def columns(coordinate: str) -> tuple[str, ...]:
     """The header of trajectory.csv."""
     c = coordinate
-    return ("t", "phase", c, f"d{c}", "gap", "dgap", "l", "dl", "u", "bike_x", "bike_z",
-            "rider_x", "rider_z", "speed", "N", "P", "K", "U", "E")  # fmt: skip
+    return ("t", "phase", c, result_files.DISTANCE, f"d{c}", "gap", "dgap", "l", "dl", "u",
+            "bike_x", "bike_z", "rider_x", "rider_z", "speed", "N", "P", "K", "U", "E")  # fmt: skip
 
 
 def column_units(model: HybridModel) -> dict[str, str]:
     """Each column's unit (summary.json's ``trajectory_columns``)."""
     track = model.track
-    s_unit = track.spec.units.get(track.coordinate, "-").split(":")[0].strip()
-    units = ("s", "ground | flight", s_unit, f"{s_unit}/s", "m", "m/s", "m", "m/s",
-             "m/s^2 (held from the row on)", "m", "m", "m", "m", "m/s", "N (empty in flight)",
-             "W", "J", "J", "J")  # fmt: skip
+    s_unit = result_files.coordinate_unit(track)
+    units = ("s", "ground | flight", s_unit, result_files.DISTANCE_UNIT, f"{s_unit}/s", "m",
+             "m/s", "m", "m/s", "m/s^2 (held from the row on)", "m", "m", "m", "m", "m/s",
+             "N (empty in flight)", "W", "J", "J", "J")  # fmt: skip
     return dict(zip(columns(track.coordinate), units, strict=True))
 
 
 def write_trajectory(path: Path, model: HybridModel, run: HybridRun, tab: RunTable) -> None:
     """trajectory.csv."""
-    values = (run.t, run.mode, *run.x.T, run.u, tab.bike[:, 0], tab.bike[:, 2], tab.rider[:, 0],
-              tab.rider[:, 2], tab.speed, tab.normal, tab.power, tab.kinetic, tab.potential,
-              tab.energy)  # fmt: skip
+    dist = result_files.distance_column(model.track, run.x[:, 0]).values
+    values = (run.t, run.mode, run.x[:, 0], dist, *run.x[:, 1:].T, run.u, tab.bike[:, 0],
+              tab.bike[:, 2], tab.rider[:, 0], tab.rider[:, 2], tab.speed, tab.normal, tab.power,
+              tab.kinetic, tab.potential, tab.energy)  # fmt: skip
     units = column_units(model)
     result_files.write_trajectory(
         path, [Column(n, unit, v) for (n, unit), v in zip(units.items(), values, strict=True)]
@@ -143,17 +149,27 @@ def summarize(
     l_col = layout.FLIGHT_STATE.index("l")
     lost = float(-sum(e.energy_change for e in landings))
     work, losses = _work(run, tab.power, tab.power_end), _work(run, tab.loss, tab.loss_end)
+    track = model.track
+    s_all = [*(p.s0 for p in run.phases), *(p.s1 for p in run.phases), *(e.s for e in run.events)]
+    arc = arc_length(track, [*s_all, *run.x[:, 0]])
+
+    def at(s: float) -> float:
+        return float(arc.metres(s))
+
     return {
         "track": model.track.as_dict(),
         "coordinate": model.track.coordinate,
         "params": model.params.as_dict(),
         "backend": model.backend,
-        "phases": [p.as_dict() for p in run.phases],
-        "events": [e.as_dict() for e in run.events],
+        "phases": [{**p.as_dict(), "s0_m": at(p.s0), "s1_m": at(p.s1)} for p in run.phases],
+        "events": [{**e.as_dict(), "s_m": at(e.s)} for e in run.events],
         "time_to_target": run.time_to_target,
         "end": run.end,
         "t_final": float(run.t[-1]),
         "s_final": float(run.x[-1, 0]),
+        **result_files.in_metres(track, float(run.x[0, 0]), float(run.x[-1, 0]), "s_final",
+                                 settings.target),  # fmt: skip
+        "v0_m_s": start.speed_along_line(track, run.x[0]),
         "speed_final": float(tab.speed[-1]),
         "flight": {
             "count": len(flights),

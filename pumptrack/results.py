@@ -1,10 +1,13 @@
 """What a solve reports: the summary numbers, and the result files a user opens.
 
-``trajectory.csv`` has columns ``t,<s>,d<s>,l,dl,u,speed`` with the track's coordinate name for
-s (``t,phi,dphi,l,dl,u,speed`` on the paper's track; SI units, u empty on the last row, speed the
-bike's ``|dx^b/dt|``); ``summary.json`` holds the track (name, spec hash, parameters), IPOPT's
-account, the passive comparison, the energy drift of the passive runs, every setting used and,
-each scenario's entry (:class:`pumptrack.scenario.Scenario`: on the paper's track, the paper's).
+``trajectory.csv`` has columns ``t,<s>,dist_m,d<s>,l,dl,u,speed,N,T,S,grip,P_link,P_int`` with
+the track's coordinate name for s (``t,phi,dist_m,dphi,...`` on the paper's track; SI units, u
+empty on the last row, ``dist_m`` the distance along the line from s = 0, speed the bike's
+``|dx^b/dt|``, its speed along the line); ``summary.json`` holds the track (name, spec hash,
+parameters), IPOPT's account, the passive comparison, the energy drift of the passive runs,
+every setting used, the run's metre forms (``s_T_m``, ``distance_m``, ``target_m``, ``lap_m``:
+:func:`pumptrack.result_files.in_metres`) and each scenario's entry
+(:class:`pumptrack.scenario.Scenario`: on the paper's track, the paper's).
 ``load_result`` reads both back into an OcpResult, so that figures and report can be redrawn
 without solving again.
 """
@@ -50,15 +53,16 @@ def column_units(track: Track) -> dict[str, str]:
 
     The last row's ``u`` is empty: an input is held over the interval that starts at its row.
     """
-    s_unit = track.spec.units.get(track.coordinate, "-").split(":")[0].strip()
-    units = ("s", s_unit, f"{s_unit}/s", "m", "m/s", "m/s^2 (empty on the last row)", "m/s",
-             "N", "N", "N", "1", "W", "W")  # fmt: skip
+    s_unit = result_files.coordinate_unit(track)
+    units = ("s", s_unit, result_files.DISTANCE_UNIT, f"{s_unit}/s", "m", "m/s",
+             "m/s^2 (empty on the last row)", "m/s", "N", "N", "N", "1", "W", "W")  # fmt: skip
     return dict(zip(trajectory_columns(track.coordinate), units, strict=True))
 
 
 def trajectory_columns(coordinate: str) -> tuple[str, ...]:
-    """The header of trajectory.csv for a track coordinate (phi: t,phi,dphi,l,dl,u,speed,...)."""
-    return ("t", coordinate, f"d{coordinate}", "l", "dl", "u", "speed", *CONTACT_COLUMNS)
+    """The header of trajectory.csv for a track coordinate (phi: t,phi,dist_m,dphi,l,dl,...)."""
+    return ("t", coordinate, result_files.DISTANCE, f"d{coordinate}", "l", "dl", "u", "speed",
+            *CONTACT_COLUMNS)  # fmt: skip
 
 
 def summarize(
@@ -108,6 +112,7 @@ def summarize(
         "T": T,
         "s_T": float(result.x[-1, 0]),
         "target": s.target,
+        **result_files.in_metres(track, s0, float(result.x[-1, 0]), "s_T", s.target),
         "laps": (float(result.x[-1, 0]) - s0) / track.extent if track.closed else None,
         "lap_times": lap_times(result.trajectory(), track.extent) if track.closed else None,
         "speed_0": float(speed[0]),
@@ -174,10 +179,13 @@ def _laps_done(result: OcpResult) -> int:
 
 def write_trajectory(path: Path, result: OcpResult, optimum: Derived) -> None:
     """trajectory.csv of the solution, with its derived quantities (``optimum``)."""
-    c = optimum.contact
-    values = (result.t, *result.x.T, np.append(result.u, np.nan), optimum.kin.speed, c.normal,
-              c.along, c.lateral, c.grip, c.power_link, c.power_internal)  # fmt: skip
-    units = column_units(result.settings.track)
+    c, x = optimum.contact, result.x
+    track = result.settings.track
+    dist = result_files.distance_column(track, x[:, 0]).values
+    values = (result.t, x[:, 0], dist, *x[:, 1:].T, np.append(result.u, np.nan),
+              optimum.kin.speed, c.normal, c.along, c.lateral, c.grip, c.power_link,
+              c.power_internal)  # fmt: skip
+    units = column_units(track)
     result_files.write_trajectory(
         path, [Column(n, unit, v) for (n, unit), v in zip(units.items(), values, strict=True)]
     )
@@ -202,10 +210,13 @@ def read_trajectory(path: Path) -> tuple[FloatArray, FloatArray, FloatArray]:
         raise ValueError(f"{path}: {exc}") from exc
     if table.ndim != 2 or table.shape[0] < 2 or table.shape[1] != len(columns):
         raise ValueError(f"{path}: expected at least 2 rows of {len(columns)} columns")
-    u = table[:-1, 5]
-    if not (np.all(np.isfinite(table[:, :5])) and np.all(np.isfinite(u))):
+    c = columns[1]
+    x = table[:, [columns.index(name) for name in (c, f"d{c}", "l", "dl")]]
+    u = table[:-1, columns.index("u")]
+    if not (np.all(np.isfinite(table[:, 0])) and np.all(np.isfinite(x))
+            and np.all(np.isfinite(u))):  # fmt: skip
         raise ValueError(f"{path}: non-finite or missing values")
-    return table[:, 0], table[:, 1:5], u
+    return table[:, 0], x, u
 
 
 WARM_START_FILE = "warm_start.json"
@@ -289,7 +300,7 @@ def settings_from_dict(d: dict) -> OcpSettings:
     """OcpSettings from its ``as_dict`` form (summary["settings"]); what the objective derives
     (distance: N = T / h; free time: T and h) is ignored."""
     free_time = d.get("objective", "distance") in FREE_TIME
-    dropped = ("params", "track", "rider", "N", *(("T", "h") if free_time else ()))
+    dropped = ("params", "track", "rider", "N", "v0_m_s", *(("T", "h") if free_time else ()))
     kwargs = {k: v for k, v in d.items() if k not in dropped}
     rider = Rider.from_dict(d["rider"]) if d.get("rider") else None
     return OcpSettings(params=Params(**d["params"]), track=track_from_dict(d["track"]),

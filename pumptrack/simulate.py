@@ -97,13 +97,18 @@ def _resolve(args: argparse.Namespace) -> tuple[HybridModel, np.ndarray, HybridS
 
 
 def _report(run, summary: dict, coordinate: str) -> str:
+    """The terminal's account of the run: the phases, the target, the metres along the line."""
     lines = []
-    for p in run.phases:
-        lines.append(f"{p.mode:<7} t = {p.t0:.6f} .. {p.t1:.6f} s, {coordinate} = {p.s0:.4f} .. "
-                     f"{p.s1:.4f}")  # fmt: skip
+    for p in summary["phases"]:
+        lines.append(f"{p['mode']:<7} t = {p['t0']:.6f} .. {p['t1']:.6f} s, {coordinate} = "
+                     f"{p['s0']:.4f} .. {p['s1']:.4f} ({p['s0_m']:.2f} .. {p['s1_m']:.2f} m "
+                     "along the line)")  # fmt: skip
     if summary["time_to_target"] is not None:
-        lines.append(f"time to {coordinate} = {summary['settings']['target']:.6g}: "
+        lines.append(f"time to {coordinate} = {summary['settings']['target']:.6g} "
+                     f"({summary['target_m']:.2f} m): "
                      f"{summary['time_to_target']:.9f} s")  # fmt: skip
+    lines.append(f"from {summary['v0_m_s']:.3f} m/s, {summary['distance_m']:.2f} m along the line "
+                 f"to {summary['speed_final']:.3f} m/s")  # fmt: skip
     lines.append(
         f"stopped: {run.end} at t = {summary['t_final']:.6f} s; {len(run.events)} events, "
         f"{summary['energy']['lost_at_landings_J']:.3f} J lost at landings"

@@ -173,6 +173,7 @@ def table(summary: dict, scenarios: tuple[Scenario, ...] = ()) -> str:
         width = max(len(r[0]) for r in generic)
         lines = [f"track {summary['track']['name']}", f"{'quantity':<{width}}  {'ours':>8}"]
         lines += [f"{a:<{width}}  {b:>8}" for a, b in generic]
+    lines.append(along_line(summary))
     if summary["lap_time_reduction_note"]:
         lines.append(f"no time reduction: {summary['lap_time_reduction_note']}")
     lines.append(
@@ -182,6 +183,17 @@ def table(summary: dict, scenarios: tuple[Scenario, ...] = ()) -> str:
         f"{summary['objective']:.4f}, best passive: {summary['passive_best']}"
     )
     return "\n".join(lines)
+
+
+def along_line(summary: dict) -> str:
+    """The run in metres along the line, as the terminal says it (summary.json's metre forms)."""
+    c = summary["coordinate"]
+    lap = f", one lap {summary['lap_m']:.2f} m" if summary["lap_m"] is not None else ""
+    return (
+        f"along the line: {summary['distance_m']:.2f} m in {summary['T']:.3f} s from "
+        f"{summary['settings']['v0_m_s']:.2f} m/s, to {c}(T) = {summary['s_T']:.4g} at "
+        f"{summary['s_T_m']:.2f} m from {c} = 0{lap}"
+    )
 
 
 def coast_line(flight: dict) -> str:

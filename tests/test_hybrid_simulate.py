@@ -180,7 +180,8 @@ def test_the_command_writes_phases_events_and_the_time_to_target(tmp_path) -> No
     assert "lift-off" in proc.stdout and "time to x" in proc.stdout
     summary = json.loads((out / "summary.json").read_text())
     assert [p["mode"] for p in summary["phases"]] == ["ground", "flight", "ground"]
-    assert all(set(p) == {"mode", "t0", "t1", "s0", "s1"} for p in summary["phases"])
+    keys = {"mode", "t0", "t1", "s0", "s1", "s0_m", "s1_m"}
+    assert all(set(p) == keys for p in summary["phases"])
     kinds = [e["kind"] for e in summary["events"]]
     assert kinds == ["lift-off", "landing"]
     assert {"kind", "t", "s", "energy_change_J"} <= set(summary["events"][1])

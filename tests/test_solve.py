@@ -21,7 +21,7 @@ SUMMARY_KEYS = {
     "ipopt_status", "ipopt_iterations", "solve_seconds", "backend", "passive",
     "lap_time_reduction_percent", "passive_time_to_lap", "settings", "contact", "rider", "losses",
     "max_path_violation", "objective_kind", "T", "lap_times", "mean_power_W", "solver",
-    "model", "rideable", "passive_with_flight_note",
+    "model", "rideable", "passive_with_flight_note", "s_T_m", "distance_m", "target_m", "lap_m",
 }  # fmt: skip
 
 
@@ -68,10 +68,11 @@ def test_summary_has_the_documented_keys(paper_run: Path) -> None:
 def test_trajectory_csv(paper_run: Path) -> None:
     with (paper_run / "trajectory.csv").open() as f:
         rows = list(csv.reader(f))
-    assert rows[0] == ["t", "phi", "dphi", "l", "dl", "u", "speed", *results.CONTACT_COLUMNS]
+    assert rows[0] == ["t", "phi", "dist_m", "dphi", "l", "dl", "u", "speed",
+                       *results.CONTACT_COLUMNS]  # fmt: skip
     assert len(rows) == 502
-    assert rows[-1][5] == "" and all(r[5] != "" for r in rows[1:-1])
-    assert float(rows[1][6]) == pytest.approx(9.42477796, abs=1e-7)
+    assert rows[-1][6] == "" and all(r[6] != "" for r in rows[1:-1])
+    assert float(rows[1][7]) == pytest.approx(9.42477796, abs=1e-7)
     summary = json.loads((paper_run / "summary.json").read_text())
     assert float(rows[-1][1]) == summary["s_T"]
 
@@ -84,7 +85,8 @@ def test_other_tracks_solve_with_their_own_columns(tmp_path: Path, track, coordi
     assert solve.main(["--quiet", "--no-figures", "--track", track, "--out", str(out)]) == 0
     with (out / "trajectory.csv").open() as f:
         header = next(csv.reader(f))
-    assert header == ["t", coordinate, f"d{coordinate}", "l", "dl", "u", "speed", *CONTACT]
+    assert header == ["t", coordinate, "dist_m", f"d{coordinate}", "l", "dl", "u", "speed",
+                      *CONTACT]  # fmt: skip
     summary = json.loads((out / "summary.json").read_text())
     assert summary["track"]["name"] == track and "paper" not in summary
     assert summary["ipopt_status"] == "Solve_Succeeded"

@@ -190,7 +190,7 @@ def test_one_point_equals_a_direct_solve_and_warm_starts_from_a_neighbour(tmp_pa
     direct = ocp.solve(settings_of(first.opts))
     assert cold["row"]["objective"] == direct.objective
     assert cold["row"]["ipopt_iterations"] == direct.iterations
-    assert cold["trajectory"].startswith("t,phi,dphi,l,dl,u,speed,N")
+    assert cold["trajectory"].startswith("t,phi,dist_m,dphi,l,dl,u,speed,N")
     assert cold["trajectory"].count("\n") == direct.x.shape[0] + 1
     warm_result = solve_point(second.id, second.opts, neighbour=cold)
     row = warm_result["row"]
