@@ -17,7 +17,15 @@ import time
 
 import numpy as np
 
-from pumptrack import __version__, hybrid_output, input_schedule, provenance, result_files, tracks
+from pumptrack import (
+    __version__,
+    hybrid_output,
+    input_schedule,
+    layout,
+    provenance,
+    result_files,
+    tracks,
+)
 from pumptrack.cli_common import (
     InputError,
     OneLineParser,
@@ -36,7 +44,9 @@ from pumptrack.event_rollout import (
 )
 from pumptrack.hybrid_model import HybridModel, flight_unsupported
 from pumptrack.options import SIMULATE
+from pumptrack.problem import FALLBACK
 from pumptrack.scenarios.registry import SCENARIOS
+from pumptrack.tracks import start
 
 
 def parser() -> argparse.ArgumentParser:
@@ -58,11 +68,9 @@ def _resolve(args: argparse.Namespace) -> tuple[HybridModel, np.ndarray, HybridS
         track = tracks.load(given.get("track", tracks.DEFAULT_TRACK), param_overrides(args.param))
         params = model_params(given)
         defaults = track.defaults_raw()
-        if given.get("x0") is not None:
-            x0 = given["x0"]
-        else:
-            x0 = track.resolve_x0(defaults.get("x0", [0.0, 1.0, "l_mid", 0.0]),
-                                  defaults.get("l_bounds", [0.3, 0.5]))  # fmt: skip
+        x0 = start.initial_state(track, defaults.get("l_bounds", FALLBACK["l_bounds"]),
+                                 given.get("x0"), given.get("v0"),
+                                 (layout.N_STATE, layout.N_FLIGHT))  # fmt: skip
         xf, mode = start_state(x0)
         target = args.target
         if target is None and args.t_end is None:
@@ -89,13 +97,18 @@ def _resolve(args: argparse.Namespace) -> tuple[HybridModel, np.ndarray, HybridS
 
 
 def _report(run, summary: dict, coordinate: str) -> str:
+    """The terminal's account of the run: the phases, the target, the metres along the line."""
     lines = []
-    for p in run.phases:
-        lines.append(f"{p.mode:<7} t = {p.t0:.6f} .. {p.t1:.6f} s, {coordinate} = {p.s0:.4f} .. "
-                     f"{p.s1:.4f}")  # fmt: skip
+    for p in summary["phases"]:
+        lines.append(f"{p['mode']:<7} t = {p['t0']:.6f} .. {p['t1']:.6f} s, {coordinate} = "
+                     f"{p['s0']:.4f} .. {p['s1']:.4f} ({p['s0_m']:.2f} .. {p['s1_m']:.2f} m "
+                     "along the line)")  # fmt: skip
     if summary["time_to_target"] is not None:
-        lines.append(f"time to {coordinate} = {summary['settings']['target']:.6g}: "
+        lines.append(f"time to {coordinate} = {summary['settings']['target']:.6g} "
+                     f"({summary['target_m']:.2f} m): "
                      f"{summary['time_to_target']:.9f} s")  # fmt: skip
+    lines.append(f"from {summary['v0_m_s']:.3f} m/s, {summary['distance_m']:.2f} m along the line "
+                 f"to {summary['speed_final']:.3f} m/s")  # fmt: skip
     lines.append(
         f"stopped: {run.end} at t = {summary['t_final']:.6f} s; {len(run.events)} events, "
         f"{summary['energy']['lost_at_landings_J']:.3f} J lost at landings"
