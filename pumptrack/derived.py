@@ -8,7 +8,9 @@ point takes the last interval's). Work is the integrator's own quadrature: over 
 of size h, ``h/6 (P_1 + 2 P_2 + 2 P_3 + P_4)`` with P at the four stages, which is what RK4
 gives for the energy of an augmented state W' = P; so
 ``Delta(K + U) = W_link - W_rolling - W_air`` closes to the integrator's accuracy. Extremes of
-N and grip are taken over the grid points and the stages.
+N and grip are taken over the grid points and the stages; the grip a line needs, ``|(S, T)| / N``,
+grows without bound as N nears 0 (2e8 on a crest ridden at N = 0), so it is reported, and
+drawn, only where the ground carries at least :data:`GRIP_MIN_LOAD` of the weight.
 """
 
 from __future__ import annotations
@@ -22,10 +24,14 @@ from pumptrack.arrays import FloatArray
 from pumptrack.integrator import STAGE_OFFSETS, STAGE_WEIGHTS, stages
 from pumptrack.params import Params
 from pumptrack.tracks import Track
+from pumptrack.tracks.arclength import arc_length
 
 #: What riders deliver: elite BMX riders' peak pedalling power, 1539 +- 148 W over 50 m sprints
 #: (Rylands, Roberts, Cheetham, Baker, JEPonline 16(3):40-50, 2013, SRM power meter).
 RIDER_PEAK_POWER_W = 1539.0
+#: The share of the weight (m_b + m_r) g the ground must carry for the grip a line needs to be
+#: reported (summary.json, report.md) and drawn (contact.png): below it the ratio says nothing.
+GRIP_MIN_LOAD = 0.1
 
 
 @dataclass(frozen=True)
@@ -37,6 +43,7 @@ class Derived:
     kin: dynamics.Kinematics
     contact: dynamics.Contact
     stage_t: FloatArray  #: (N, 4) times of the RK4 stages [s]
+    stage_s: FloatArray  #: (N, 4) the track coordinate at the RK4 stages
     stage_contact: dynamics.Contact  #: at the stages, shape (N, 4)
     work_link: FloatArray  #: (N+1,) cumulative rider link work [J]
     #: (N+1,) cumulative positive link work [J]: what the rider puts in (the quadrature of
@@ -45,6 +52,7 @@ class Derived:
     work_internal: FloatArray  #: (N+1,) cumulative work of the internal force pair [J]
     work_rolling: FloatArray  #: (N+1,) cumulative energy lost to rolling resistance [J]
     work_air: FloatArray  #: (N+1,) cumulative energy lost to air drag [J]
+    weight: float  #: (m_b + m_r) g [N]
 
     @property
     def energy(self) -> FloatArray:
@@ -93,19 +101,43 @@ def evaluate(
         kin=kin,
         contact=contact,
         stage_t=t[:n, None] + h * np.asarray(STAGE_OFFSETS)[None, :],
+        stage_s=stages[..., 0],
         stage_contact=stage_contact,
         work_link=cumulative(stage_contact.power_link),
         work_link_positive=cumulative(np.maximum(stage_contact.power_link, 0.0)),
         work_internal=cumulative(stage_contact.power_internal),
         work_rolling=cumulative(stage_contact.power_rolling),
         work_air=cumulative(stage_contact.power_air),
+        weight=(params.m_b + params.m_r) * params.g_grav,
     )
+
+
+def grip_shown(normal: FloatArray, grip: FloatArray, weight: float) -> FloatArray:
+    """The grip a line needs where the ground carries at least GRIP_MIN_LOAD of the weight,
+    NaN elsewhere (in flight, where the ground pulls, where N nears 0)."""
+    return np.where(normal >= GRIP_MIN_LOAD * weight, grip, np.nan)
 
 
 def _over_all(d: Derived, name: str) -> tuple[FloatArray, FloatArray]:
     """A contact quantity at the grid points and the stages, with the matching times."""
     values = np.concatenate([getattr(d.contact, name), getattr(d.stage_contact, name).ravel()])
     return values, np.concatenate([d.t, d.stage_t.ravel()])
+
+
+def _grip_peak(d: Derived, s: FloatArray, track: Track) -> dict:
+    """The largest grip shown (grid points and stages), its time and its distance along the
+    line [m]; None where the ground never carries GRIP_MIN_LOAD of the weight."""
+    normal, times = _over_all(d, "normal")
+    grip = grip_shown(normal, _over_all(d, "grip")[0], d.weight)
+    if np.isnan(grip).all():
+        return {"grip_max": None, "grip_max_t": None, "grip_max_dist_m": None}
+    k = int(np.nanargmax(grip))
+    at = np.concatenate([s, d.stage_s.ravel()])[k]
+    return {
+        "grip_max": float(grip[k]),
+        "grip_max_t": float(times[k]),
+        "grip_max_dist_m": float(arc_length(track, [at]).metres(at)),
+    }
 
 
 def work_by_lap(d: Derived, s: FloatArray, track: Track) -> list[float] | None:
@@ -122,18 +154,14 @@ def work_by_lap(d: Derived, s: FloatArray, track: Track) -> list[float] | None:
 def summary(d: Derived, s: FloatArray, track: Track) -> dict:
     """summary.json's ``contact``, ``rider`` and ``losses`` entries of one run."""
     normal, times = _over_all(d, "normal")
-    grip, _ = _over_all(d, "grip")
-    on_ground = normal > 0  # grip is the friction a line needs where the ground pushes
     k_min, k_max = int(np.argmin(normal)), int(np.argmax(normal))
-    k_grip = int(np.argmax(np.where(on_ground, grip, -np.inf))) if on_ground.any() else None
     stage = d.stage_contact
     return {
         "contact": {
             "normal_force_min_N": float(normal[k_min]),
             "normal_force_min_t": float(times[k_min]),
             "normal_force_max_N": float(normal[k_max]),
-            "grip_max": None if k_grip is None else float(grip[k_grip]),
-            "grip_max_t": None if k_grip is None else float(times[k_grip]),
+            **_grip_peak(d, s, track),
             "lift_off": bool(normal[k_min] < 0),
         },
         "rider": {

@@ -82,6 +82,8 @@ LEFT, RIGHT, TOP, BOTTOM, WGAP, HGAP = 0.62, 0.12, 0.26, 0.44, 0.72, 0.42
 #: Height of one legend row, of a legend title and the legend's padding, in inches, at the
 #: style's font size (measured: 0.19 in for one row, 0.51 for three, 0.44 for a title and a row).
 LEGEND_ROW, LEGEND_TITLE, LEGEND_PAD = 0.165, 0.26, 0.12
+#: How much taller than a text row a row of formulae may be (fractions, roots, subscripts).
+LEGEND_TALL = 1.3
 
 
 def frame(
@@ -129,6 +131,20 @@ def legend_below(fig: Figure, axes: list[Axes], ncols: int, title: str | None = 
     fig.legend(handles, labels, loc="lower center", ncols=ncols, title=title,
                bbox_to_anchor=(0.5, 0.02 / fig.get_size_inches()[1]))  # fmt: skip
     return rows * LEGEND_ROW + (LEGEND_TITLE if title else 0.0) + LEGEND_PAD
+
+
+def legend_on_top(ax: Axes, loc: str = "upper right", ncols: int = 1, **kw: Any) -> None:
+    """The axes' legend at its top, with the y range raised so that the legend sits above every
+    line whatever the data (no legend hides a curve); once the axes has its size (after frame
+    or tight_layout), as the room it needs is its height over the axes'."""
+    _, labels = ax.get_legend_handles_labels()
+    rows = -(-len(labels) // ncols)
+    need = rows * LEGEND_ROW * LEGEND_TALL + LEGEND_PAD + (LEGEND_TITLE if "title" in kw else 0.0)
+    height = ax.get_position().height * ax.get_figure().get_size_inches()[1]  # type: ignore[union-attr]
+    share = min(need / height, 0.6)
+    y0, y1 = ax.get_ylim()
+    ax.set_ylim(y0, y0 + (y1 - y0) / (1 - share))
+    ax.legend(loc=loc, ncols=ncols, **kw)
 
 
 def bounds_lines(ax: Axes, bounds: tuple[float, float], label: str) -> None:

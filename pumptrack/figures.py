@@ -37,6 +37,7 @@ from pumptrack.figure_kit import (
     dot,
     frame,
     legend_below,
+    legend_on_top,
     save,
 )
 from pumptrack.nlp import OcpResult
@@ -45,8 +46,6 @@ from pumptrack.scenario import Scenario
 from pumptrack.trajectory import values_at
 from pumptrack.view.scene import ribbon, surface_span
 
-#: The share of the weight the ground must carry for the grip panel to draw S, T over N.
-GRIP_MIN_LOAD = 0.05
 
 def _until_target(run: PassiveRun) -> tuple[FloatArray, FloatArray]:
     """A passive run's t and x up to the time it reaches s(T) (its whole length if never)."""
@@ -88,19 +87,18 @@ def _states(d: FigureData) -> Figure:
         ha="right",
     )
     a.set(ylabel=rf"${sym}$ [{unit}]", title=rf"(a) state ${sym}$")
-    a.legend(loc="upper left")
     b.plot(r.t, r.x[:, layout.STATE_L], color=OPTIMUM, label="optimum")
     bounds_lines(b, s.l_bounds, r"$l$ bounds")
     b.set(ylabel=r"$l$ [m]", title=r"(b) state $l$")
-    b.legend(loc="center right")
     _delta_v(c, d)
     e.stairs(r.u, r.t, color=OPTIMUM, baseline=None, label=r"$u^\star$ (piecewise constant)")
     bounds_lines(e, s.u_bounds, r"$u$ bounds")
     e.set(ylabel=r"$u^\star = \ddot{l}$ [m/s²]", title=r"(d) optimal input $u^\star$")
-    e.legend(loc="center right")
     for ax in (c, e):
         ax.set_xlabel("t [s]")
     frame(fig)
+    for ax in (a, b, c, e):
+        legend_on_top(ax, "upper left")
     return fig
 
 
@@ -120,7 +118,6 @@ def _delta_v(ax: Axes, d: FigureData) -> None:
         ax.hlines(v0, 0.0, t1, color=BOUND, ls=":", lw=0.9,
                   label=rf"$\Delta v$ = {v1 - v0:.2f} m/s (t = 0 → {t1:g} s)")  # fmt: skip
         ax.annotate("", (t1, v1), (t1, v0), arrowprops={"arrowstyle": "<->", "lw": 0.9})
-    ax.legend(loc="upper left")
 
 
 def _versus_passive(d: FigureData) -> Figure:
@@ -186,8 +183,7 @@ def _energy(d: FigureData) -> Figure:
 def _contact(d: FigureData) -> Figure:
     """Normal force with lift-off, the grip the line needs, and the rider's powers."""
     r, o = d.result, d.evaluation.optimum
-    c = o.contact
-    weight = (r.settings.params.m_b + r.settings.params.m_r) * r.settings.params.g_grav
+    c, weight = o.contact, o.weight
     fig = Figure(figsize=(7.6, 6.2))
     a, b, e = fig.subplots(3, 1, sharex=True)
     a.plot(r.t, c.normal, color=OPTIMUM, label=r"normal force $N = G \cdot \nu$")
@@ -197,14 +193,10 @@ def _contact(d: FigureData) -> Figure:
     a.axhline(0.0, color=MEASURED, lw=0.9, label="lift-off (N < 0)")
     a.fill_between(r.t, c.normal, 0.0, where=c.normal < 0, color=MEASURED, alpha=0.3)
     a.set(ylabel="N [N]", title="Ground force on the bike, normal to the surface")
-    a.legend(loc="upper right", ncols=2)
-    # where N nears 0 the ratio grows without bound (2e8 on a crest ridden at N = 0): drawn
-    # where the ground carries at least GRIP_MIN_LOAD of the weight
-    grip = np.where(c.normal > GRIP_MIN_LOAD * weight, c.grip, np.nan)
-    where = f"where $N >$ {GRIP_MIN_LOAD:.0%} of the weight"
-    b.plot(r.t, grip, color=OPTIMUM, label=r"$\sqrt{S^2 + T^2} / N$ " + where)
+    where = f"where $N \\geq$ {derived.GRIP_MIN_LOAD:.0%} of the weight"
+    b.plot(r.t, derived.grip_shown(c.normal, c.grip, weight), color=OPTIMUM,
+           label=r"$\sqrt{S^2 + T^2} / N$ " + where)  # fmt: skip
     b.set(ylabel="grip needed [-]", title="Friction coefficient the line needs")
-    b.legend(loc="upper right")
     e.plot(r.t, c.power_link / 1e3, color=OPTIMUM, label=r"$P_\mathrm{link} = (F_r \cdot n)\,l'$")
     e.plot(r.t, c.power_internal / 1e3, color=PASSIVE["l_mid"], lw=1.0,
            label=r"$P_\mathrm{int} = F_r \cdot (v_r - v_b)$")  # fmt: skip
@@ -212,8 +204,9 @@ def _contact(d: FigureData) -> Figure:
               label="elite BMX peak pedalling power (1.54 kW)")  # fmt: skip
     e.set(xlabel="t [s]", ylabel="power [kW]",
           title=f"Rider power; link work {o.work_link[-1]:.0f} J over the run")  # fmt: skip
-    e.legend(loc="upper right", ncols=2)
     frame(fig, left=LEFT + 0.12)
+    for ax, ncols in ((a, 2), (b, 1), (e, 2)):
+        legend_on_top(ax, ncols=ncols)
     return fig
 
 
@@ -251,9 +244,9 @@ def _track(d: FigureData) -> Figure:
     profile.plot(s, d.kin.bike[:, 2], color="k", lw=1.1, label="bike (track height)")
     profile.plot(s, d.kin.rider[:, 2], color=MEASURED, lw=1.1, label="rider")
     profile.set(xlabel=rf"${sym}$ [{unit}]", ylabel="z [m]", title="Elevation along the run")
-    profile.legend(loc="best")
     bar = 0.12  # the colour bar's height [in], below the panels' axis labels
     frame(fig, left=LEFT + 0.1, bottom=BOTTOM + bar + 0.5)
+    legend_on_top(profile)
     height = fig.get_size_inches()[1]
     cax = fig.add_axes((0.25, 0.42 / height, 0.5, bar / height))
     fig.colorbar(path, cax=cax, orientation="horizontal", label="bike speed [m/s]")

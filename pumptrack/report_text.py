@@ -65,12 +65,11 @@ def rideable_section(summary: dict, names: list[str], figure: FigureEmbed) -> st
         f"(t = {c['normal_force_min_t']:.3f} s), at most {c['normal_force_max_N']:.0f} N = "
         f"{c['normal_force_max_N'] / weight:.1f} times the weight"
     )
-    grip = "-" if c["grip_max"] is None else f"{c['grip_max']:.3f} (t = {c['grip_max_t']:.3f} s)"
     peak, reference = r["power_link_max_W"], derived.RIDER_PEAK_POWER_W
     verdict = "above" if peak > reference else "within"
     return (
-        f"Over grid points and RK4 stages {ground}. The line needs a friction coefficient of "
-        f"{grip}. The rider's link power peaks at {peak:.0f} W ({peak / reference:.1f} "
+        f"Over grid points and RK4 stages {ground}. {grip_sentence(c)} The rider's link "
+        f"power peaks at {peak:.0f} W ({peak / reference:.1f} "
         f"times, {verdict}, the {reference:.0f} W peak pedalling power of elite BMX "
         "riders: Rylands et al., JEPonline 16(3), 2013); the link work over the run is "
         f"{r['work_link_J']:.0f} J, the work of the internal force pair "
@@ -78,6 +77,20 @@ def rideable_section(summary: dict, names: list[str], figure: FigureEmbed) -> st
         f"path). {losses_sentence(summary)} {limits_sentence(summary)} "
         f"{verdict_sentence(summary)}\n\n"
         + figure("contact", names)
+    )
+
+
+def grip_sentence(contact: dict) -> str:
+    """The friction coefficient the line needs, where and over which part: the ratio is
+    reported only where the ground carries at least derived.GRIP_MIN_LOAD of the weight."""
+    share = f"{derived.GRIP_MIN_LOAD:.0%}"
+    if contact["grip_max"] is None:
+        return (f"The ground never carries {share} of the weight, so no friction coefficient "
+                "is reported.")  # fmt: skip
+    return (
+        f"The line needs a friction coefficient mu = {contact['grip_max']:.2f} (at "
+        f"t = {contact['grip_max_t']:.2f} s, {contact['grip_max_dist_m']:.1f} m along the "
+        f"line); where the ground carries under {share} of the weight the ratio is not shown."
     )
 
 

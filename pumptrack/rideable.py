@@ -28,7 +28,7 @@ import numpy as np
 
 from pumptrack import fatigue, layout, loss_presets, riders
 from pumptrack.arrays import FloatArray
-from pumptrack.derived import Derived
+from pumptrack.derived import GRIP_MIN_LOAD, Derived, grip_shown
 from pumptrack.path_constraints import GRIP_SMOOTHING
 from pumptrack.problem import OcpSettings
 
@@ -152,19 +152,24 @@ def _power(power: FloatArray, t: FloatArray, rider: riders.Rider, who: str) -> C
 
 
 def _grip(grip: FloatArray, gap: FloatArray, t: FloatArray, mu: float, surface: str) -> Check:
-    """The grip a line needs (sqrt(T^2 + S^2) / N where the ground pushes) within mu: held
-    where the friction exceeds mu N by no more than the grip row's smoothing and FORCE_SLACK
-    (``gap`` = mu N + smoothing - friction [N], limit_gaps'), however large the ratio where N
-    is almost 0."""
-    k = int(np.argmax(grip))
+    """The grip a line needs within mu: held where the friction exceeds mu N by no more than
+    the grip row's smoothing and FORCE_SLACK (``gap`` = mu N + smoothing - friction [N],
+    limit_gaps'), however large the ratio where N is almost 0. ``grip`` is the ratio where
+    it means something (derived.grip_shown: NaN elsewhere); its peak is ``max``, and a reason
+    gives it only where it is shown, else the friction short in newtons."""
     worst = int(np.argmin(gap))
     ok = bool(gap[worst] >= -FORCE_SLACK)
+    ratio = (f"grip {grip[worst]:.2f}" if np.isfinite(grip[worst]) else
+             f"where the ground carries under {GRIP_MIN_LOAD:.0%} of the weight")  # fmt: skip
     why = [] if ok else [
-        f"the line needs grip {grip[worst]:.2f} > {mu:.2f} ({surface}) at t = {t[worst]:.2f} s"
+        f"the line needs {-gap[worst]:.0f} N more friction than grip {mu:.2f} ({surface}) gives "
+        f"at t = {t[worst]:.2f} s ({ratio})"
     ]  # fmt: skip
-    peak = float(grip[k]) if np.isfinite(grip[k]) else None
-    return {"max": peak, "t": float(t[k]), "limit": mu, "surface": surface,
-            "excess_max_N": float(max(-gap[worst], 0.0)), "ok": ok}, why  # fmt: skip
+    shown = np.isfinite(grip).any()
+    k = int(np.nanargmax(grip)) if shown else worst
+    return {"max": float(grip[k]) if shown else None, "t": float(t[k]), "limit": mu,
+            "surface": surface, "excess_max_N": float(max(-gap[worst], 0.0)),
+            "ok": ok}, why  # fmt: skip
 
 
 def _force(force: FloatArray, v_link: FloatArray, t: FloatArray, rider: riders.Rider,
@@ -238,7 +243,7 @@ def judge(d: Derived, settings: OcpSettings, x: FloatArray, u: FloatArray) -> di
     checks = {
         "ground": _ground(normal, t),
         "power": _power(q["power_link"], t, rider, who),
-        "grip": _grip(np.where(normal > 0, q["grip"], -np.inf), gaps["grip"][0], t, mu,
+        "grip": _grip(grip_shown(normal, q["grip"], d.weight), gaps["grip"][0], t, mu,
                       surface),  # fmt: skip
         "force": _force(q["force_link"], q["rate_link"], t, rider, who),
         "reach": _reach(x, u, rider, who),
