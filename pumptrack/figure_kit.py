@@ -143,7 +143,12 @@ def legend_on_top(ax: Axes, loc: str = "upper right", ncols: int = 1, **kw: Any)
     height = ax.get_position().height * ax.get_figure().get_size_inches()[1]  # type: ignore[union-attr]
     share = min(need / height, 0.6)
     y0, y1 = ax.get_ylim()
-    ax.set_ylim(y0, y0 + (y1 - y0) / (1 - share))
+    top = y0 + (y1 - y0) / (1 - share)
+    if ax.get_aspect() == "auto":
+        ax.set_ylim(y0, top)
+    else:  # a fixed aspect adjusts the limits to the data: extend the data instead
+        ax.update_datalim([(ax.get_xlim()[0], top)])
+        ax.autoscale_view()
     ax.legend(loc=loc, ncols=ncols, **kw)
 
 

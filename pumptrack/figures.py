@@ -239,7 +239,6 @@ def _track(d: FigureData) -> Figure:
     plan.set_aspect("equal", adjustable="datalim")
     span = "first lap" if track.closed and s[-1] >= s[0] + track.extent else "horizon"
     plan.set(xlabel="x [m]", ylabel="y [m]", title=f"Track '{track.name}' from above, {span}")
-    plan.legend(loc="best")
     sym, unit = _coordinate(d)
     profile.plot(s, d.kin.bike[:, 2], color="k", lw=1.1, label="bike (track height)")
     profile.plot(s, d.kin.rider[:, 2], color=MEASURED, lw=1.1, label="rider")
@@ -247,6 +246,7 @@ def _track(d: FigureData) -> Figure:
     bar = 0.12  # the colour bar's height [in], below the panels' axis labels
     frame(fig, left=LEFT + 0.1, bottom=BOTTOM + bar + 0.5)
     legend_on_top(profile)
+    legend_on_top(plan)
     height = fig.get_size_inches()[1]
     cax = fig.add_axes((0.25, 0.42 / height, 0.5, bar / height))
     fig.colorbar(path, cax=cax, orientation="horizontal", label="bike speed [m/s]")

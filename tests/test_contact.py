@@ -9,10 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pumptrack import derived, dynamics, layout, ocp, solve, tracks
+from pumptrack import derived, dynamics, layout, ocp, report_text, solve, tracks
 from pumptrack.params import Params
 from pumptrack.problem import OcpSettings
 from pumptrack.rollout import simulate
+from pumptrack.tracks.arclength import line_speed
 
 TRACKS = ("paper", "rollers", "oval", "oval-survey")
 #: TRACKS, the survey's cases slow (its Fourier fit, on each load, takes seconds on a busy machine)
@@ -145,3 +146,31 @@ def test_lift_off_is_reported_on_fast_rollers(tmp_path: Path) -> None:
     report = derived.summary(d, traj.x[:, 0], track)
     assert report["contact"]["lift_off"] and report["contact"]["normal_force_min_N"] < 0
     assert layout.KERNEL_JET_ORDER["contact"] & layout.JET_WITH_NORMAL
+
+
+def test_grip_is_reported_only_where_the_ground_carries_a_share_of_the_weight() -> None:
+    """A coast of the oval that leaves the ground: as N -> 0 the ratio |(S, T)| / N grows
+    without bound; the summary's peak, its time and place, and the report's sentence are
+    taken only where N >= GRIP_MIN_LOAD of the weight."""
+    track = tracks.load("oval")
+    traj = simulate([0.0, 1.5, 0.45, 0.0], np.zeros(300), 0.01, track=track)
+    params = Params()
+    d = derived.evaluate(traj.t, traj.x, traj.u, 0.01, params, track)
+    weight = (params.m_b + params.m_r) * params.g_grav
+    normal = np.concatenate([d.contact.normal, d.stage_contact.normal.ravel()])
+    grip = np.concatenate([d.contact.grip, d.stage_contact.grip.ravel()])
+    times = np.concatenate([d.t, d.stage_t.ravel()])
+    carried = normal >= derived.GRIP_MIN_LOAD * weight
+    contact = derived.summary(d, traj.x[:, 0], track)["contact"]
+    assert contact["lift_off"] and np.max(grip[normal > 0]) > 10 * contact["grip_max"]
+    k = int(np.argmax(np.where(carried, grip, -np.inf)))
+    assert contact["grip_max"] == grip[k] and contact["grip_max_t"] == times[k]
+    s = np.concatenate([traj.x[:, 0], d.stage_s.ravel()])[k]
+    fine = np.linspace(0.0, s, 20001)
+    along = float(np.trapezoid(line_speed(track, fine), fine))
+    assert contact["grip_max_dist_m"] == pytest.approx(along, rel=1e-6)
+    sentence = report_text.grip_sentence(contact)
+    assert f"mu = {contact['grip_max']:.2f} (at t = {times[k]:.2f} s, {along:.1f} m" in sentence
+    assert f"under {derived.GRIP_MIN_LOAD:.0%} of the weight" in sentence
+    none = {**contact, "grip_max": None, "grip_max_t": None, "grip_max_dist_m": None}
+    assert "never carries" in report_text.grip_sentence(none)

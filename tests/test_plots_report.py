@@ -14,13 +14,11 @@ import matplotlib as mpl
 import numpy as np
 import pytest
 from matplotlib import image
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
-from matplotlib.transforms import Bbox
 
 from pumptrack import figure_kit, figures, passive, plots, report, report_text, results, tracks
 from pumptrack.evaluation import evaluate_solution
 from pumptrack.scenarios.registry import OUTPUT_SCENARIOS, for_track
+from tests import figure_checks
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 MIN_PNG_BYTES = 10_000
@@ -170,24 +168,6 @@ def test_modules_refuse_a_folder_without_results(tmp_path: Path, capsys) -> None
     assert "summary.json" in capsys.readouterr().err
 
 
-def _texts(fig: Figure) -> list[tuple[str, object, Bbox]]:
-    """The figure's titles, axis labels, shown tick labels and legends: (text, owner, window
-    bbox); a tick label's owner is its axis, the others' None."""
-    renderer = fig.canvas.get_renderer()
-    boxes: list[tuple[str, object, Bbox]] = []
-    for ax in fig.axes:
-        (x0, x1), (y0, y1) = sorted(ax.get_xlim()), sorted(ax.get_ylim())
-        ticks = [(t, ax.xaxis) for t in ax.get_xticklabels() if x0 <= t.get_position()[0] <= x1]
-        ticks += [(t, ax.yaxis) for t in ax.get_yticklabels() if y0 <= t.get_position()[1] <= y1]
-        for text, owner in [(ax.title, None), (ax.xaxis.label, None), (ax.yaxis.label, None),
-                            *ticks]:  # fmt: skip
-            if text.get_visible() and text.get_text():
-                boxes.append((text.get_text(), owner, text.get_window_extent(renderer)))
-    for legend in fig.legends:
-        boxes.append(("figure legend", None, legend.get_window_extent(renderer)))
-    return boxes
-
-
 @pytest.fixture(scope="module")
 def figure_data(solved: Path) -> figure_kit.FigureData:
     result = results.load_result(solved)
@@ -202,20 +182,13 @@ def test_figure_texts_fit_the_canvas_and_do_not_overlap(
     figure_data: figure_kit.FigureData, stem: str
 ) -> None:
     """The fixed layout (figure_kit.frame) leaves room for every label, title, tick label and
-    legend: each lies on the canvas and clashes with none (but its own axis's tick labels)."""
+    legend: each lies on the canvas and clashes with none (but its own axis's tick labels);
+    every axis that shows numbers names its unit, and no legend covers a line."""
     (spec,) = [s for s in figures.figures_for(figure_data.scenarios) if s.stem == stem]
     with mpl.rc_context(figure_kit.STYLE):
-        fig = spec.draw(figure_data)
-        FigureCanvasAgg(fig).draw()
-        boxes = _texts(fig)
-    canvas = fig.bbox
-    outside = [text for text, _, b in boxes if b.x0 < -1 or b.y0 < -1 or b.x1 > canvas.x1 + 1
-               or b.y1 > canvas.y1 + 1]  # fmt: skip
-    assert not outside, outside
-    clashes = [
-        (a, b)
-        for i, (a, owner_a, box_a) in enumerate(boxes)
-        for b, owner_b, box_b in boxes[i + 1 :]
-        if not (owner_a is not None and owner_a is owner_b) and box_a.overlaps(box_b)
-    ]
-    assert not clashes, clashes
+        fig = figure_checks.render(spec.draw(figure_data))
+        outside, clashes = figure_checks.misplaced_texts(fig)
+        assert not outside, outside
+        assert not clashes, clashes
+        assert not figure_checks.axes_without_units(fig)
+        assert not figure_checks.legends_over_data(fig)
