@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -133,15 +133,17 @@ def legend_below(fig: Figure, axes: list[Axes], ncols: int, title: str | None = 
     return rows * LEGEND_ROW + (LEGEND_TITLE if title else 0.0) + LEGEND_PAD
 
 
-def legend_on_top(ax: Axes, loc: str = "upper right", ncols: int = 1, **kw: Any) -> None:
+def legend_on_top(ax: Axes, loc: Literal["upper right", "upper left"] = "upper right",
+                  ncols: int = 1) -> None:  # fmt: skip
     """The axes' legend at its top, with the y range raised so that the legend sits above every
     line whatever the data (no legend hides a curve); once the axes has its size (after frame
     or tight_layout), as the room it needs is its height over the axes'."""
     _, labels = ax.get_legend_handles_labels()
     rows = -(-len(labels) // ncols)
-    need = rows * LEGEND_ROW * LEGEND_TALL + LEGEND_PAD + (LEGEND_TITLE if "title" in kw else 0.0)
-    height = ax.get_position().height * ax.get_figure().get_size_inches()[1]  # type: ignore[union-attr]
-    share = min(need / height, 0.6)
+    need = rows * LEGEND_ROW * LEGEND_TALL + LEGEND_PAD
+    fig = ax.get_figure(root=True)
+    assert isinstance(fig, Figure), "legend_on_top places a legend in a figure's axes"
+    share = min(need / (ax.get_position().height * fig.get_size_inches()[1]), 0.6)
     y0, y1 = ax.get_ylim()
     top = y0 + (y1 - y0) / (1 - share)
     if ax.get_aspect() == "auto":
@@ -149,7 +151,7 @@ def legend_on_top(ax: Axes, loc: str = "upper right", ncols: int = 1, **kw: Any)
     else:  # a fixed aspect adjusts the limits to the data: extend the data instead
         ax.update_datalim([(ax.get_xlim()[0], top)])
         ax.autoscale_view()
-    ax.legend(loc=loc, ncols=ncols, **kw)
+    ax.legend(loc=loc, ncols=ncols)
 
 
 def bounds_lines(ax: Axes, bounds: tuple[float, float], label: str) -> None:

@@ -11,11 +11,13 @@ import subprocess
 import sys
 from pathlib import Path
 
+import matplotlib as mpl
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
 from pumptrack import ocp
+from pumptrack.figure_kit import STYLE
 from pumptrack.problem import OcpSettings
 from pumptrack.sweep import plot, spec, warm
 from pumptrack.sweep.__main__ import main
@@ -24,6 +26,7 @@ from pumptrack.sweep.progress import Progress
 from pumptrack.sweep.spec import SweepError
 from pumptrack.sweep.store import Store
 from pumptrack.sweep.task import flatten, solve_point
+from tests import figure_checks
 from tests.conftest import needs_native
 
 REPO = Path(__file__).resolve().parents[1]
@@ -254,6 +257,51 @@ def test_heatmap_values_are_the_rows(tmp_path: Path) -> None:
     solved = plot.select(rows, varied, args)
     assert len(solved) == 5  # the failed point left out
     assert all(np.isclose(r["q"], r["m_r"] * r["l_bounds[1]"]) for r in solved)
+
+
+def _narrow_sweep(tmp_path: Path) -> Path:
+    """A finished sweep whose made-up min time T varies by 0.07 s around 2.3 s, with the track's
+    units in each row as a solve's summary carries them; one point failed."""
+    sweep = spec.read(write(tmp_path, "[grid]\nm_r = [60, 70, 80]\n'l_bounds[1]' = [0.5, 0.6]\n"))
+    store = Store(tmp_path / "out", sweep, points := resolve(sweep))
+    store.open()
+    store.begin({"scheduler": None})
+    for p in points:
+        m, top = p.varied["m_r"], p.varied["l_bounds[1]"]
+        ok = (m, top) != (70, 0.6)
+        store.put(p, {"success": ok, "status": "Solve_Succeeded" if ok else "error: x",
+                      "T": 2.3 + 0.003 * (m - 60) - 0.1 * (top - 0.5),
+                      "track.coordinate": "phi", "track.units.phi": "rad"}, None)  # fmt: skip
+    store.finish({})
+    return tmp_path / "out"
+
+
+@pytest.mark.parametrize("kind", ["line", "heatmap"])
+def test_plot_has_units_a_readable_range_and_counts_the_failed(tmp_path: Path, kind) -> None:
+    out = _narrow_sweep(tmp_path)
+    rows, varied = plot.load(out)
+    args = plot.parser().parse_args([str(out), "--x", "m_r", "--y", "T", "--hue", "l_bounds[1]",
+                                     "--kind", kind])  # fmt: skip
+    solved = plot.select(rows, varied, args)
+    with mpl.rc_context(STYLE):
+        fig = figure_checks.render(plot.draw(solved, args, failed=len(rows) - len(solved)))
+        assert figure_checks.misplaced_texts(fig) == ([], [])
+        assert not figure_checks.axes_without_units(fig)
+        assert not figure_checks.legends_over_data(fig)
+    ax = fig.axes[0]
+    assert ax.get_xlabel() == "m_r [kg]"
+    if kind == "line":
+        assert ax.get_ylabel() == "T [s]" and ax.get_legend().get_title().get_text() == (
+            "l_bounds[1] [m]")
+        assert ax.yaxis.get_offset_text().get_text() == ""  # the ticks read as values
+    else:
+        assert ax.get_ylabel() == "l_bounds[1] [m]" and fig.axes[1].get_ylabel() == "T [s]"
+    values = [r["T"] for r in solved]
+    lo, hi = min(values), max(values)
+    assert hi - lo == pytest.approx(0.07)  # a narrow axis, as reported
+    head = fig.get_suptitle()
+    assert f"T: {lo:.3f} to {hi:.3f} s ({(hi - lo) / hi:.1%} of its size)" in head
+    assert "5 points, 1 failed left out" in head
 
 
 def test_the_example_sweep_resolves() -> None:

@@ -2,8 +2,13 @@
 
 A line plot of a quantity (any number column of results.parquet) over a varied setting, one line
 per value of ``--hue``; or with ``--kind heatmap`` the quantity in colour over ``--x`` and
-``--hue``. Points that failed are left out (the figure's note counts them). Settings varied
+``--hue``. Points that failed are left out (the title counts them). Settings varied
 besides x and hue must be pinned with ``--where SETTING=VALUE``. Writes PNG and SVG into DIR.
+
+Every axis carries its unit (:mod:`pumptrack.sweep.units`); tick labels are the values
+themselves (no offset), and the title gives the quantity's range, its span relative to its
+size and the count of points, so a narrow axis (0.06 s out of 2.3 s) cannot read as a large
+change.
 """
 
 from __future__ import annotations
@@ -28,6 +33,7 @@ from pumptrack.options import SWEEP_PLOT
 from pumptrack.sweep.cli import Parser
 from pumptrack.sweep.spec import SweepError
 from pumptrack.sweep.store import RESULTS, SWEEP_JSON
+from pumptrack.sweep.units import label, quantity_unit, setting_unit
 
 #: most heat-map cells that get their value written in
 ANNOTATED_CELLS = 100
@@ -105,19 +111,20 @@ def select(rows: list[dict], varied: list[str], args: argparse.Namespace) -> lis
 
 def _line(fig: Figure, rows: list[dict], args: argparse.Namespace) -> None:
     ax = fig.add_subplot()
+    ax.ticklabel_format(useOffset=False)
     groups: dict[Any, list[dict]] = {}
     for r in rows:
         groups.setdefault(r.get(args.hue) if args.hue else None, []).append(r)
     for key in sorted(groups, key=lambda k: (k is None, k)):
         group = sorted(groups[key], key=lambda r: r[args.x])
-        label = None if args.hue is None else f"{args.hue} = {key:g}" if isinstance(
-            key, float) else f"{args.hue} = {key}"  # fmt: skip
-        ax.plot([r[args.x] for r in group], [r[args.y] for r in group], "o-", ms=3, label=label)
-    ax.set_xlabel(args.x)
-    ax.set_ylabel(args.y)
+        name = None if args.hue is None else f"{key:g}" if isinstance(key, float) else str(key)
+        ax.plot([r[args.x] for r in group], [r[args.y] for r in group], "o-", ms=3, label=name)
+    ax.set_xlabel(label(args.x, setting_unit(args.x, rows[0])))
+    ax.set_ylabel(label(args.y, quantity_unit(args.y, rows[0])))
     ax.grid(alpha=0.3)
     if args.hue is not None:
-        ax.legend(loc="center left", bbox_to_anchor=(1.02, 0.5))
+        ax.legend(loc="center left", bbox_to_anchor=(1.02, 0.5),
+                  title=label(args.hue, setting_unit(args.hue, rows[0])))  # fmt: skip
 
 
 def _heatmap(fig: Figure, rows: list[dict], args: argparse.Namespace) -> None:
@@ -129,17 +136,36 @@ def _heatmap(fig: Figure, rows: list[dict], args: argparse.Namespace) -> None:
         z[hs.index(r[args.hue]), xs.index(r[args.x])] = r[args.y]
     mesh = ax.pcolormesh(xs, hs, z, shading="nearest", cmap="viridis")
     ax.grid(False)
-    fig.colorbar(mesh, ax=ax, label=args.y)
+    fig.colorbar(mesh, ax=ax, label=label(args.y, quantity_unit(args.y, rows[0])))
     if z.size <= ANNOTATED_CELLS:
-        middle = np.nanmean(z)
+        middle, digits = np.nanmean(z), decimals([r[args.y] for r in rows])
         for i, h in enumerate(hs):
             for j, x in enumerate(xs):
                 if np.isfinite(z[i, j]):
                     colour = "black" if z[i, j] > middle else "white"
-                    ax.text(x, h, f"{z[i, j]:.3g}", ha="center", va="center", fontsize=6.5,
+                    ax.text(x, h, f"{z[i, j]:.{digits}f}", ha="center", va="center", fontsize=6.5,
                             color=colour)  # fmt: skip
-    ax.set_xlabel(args.x)
-    ax.set_ylabel(args.hue)
+    ax.set_xlabel(label(args.x, setting_unit(args.x, rows[0])))
+    ax.set_ylabel(label(args.hue, setting_unit(args.hue, rows[0])))
+
+
+def decimals(values: list[float]) -> int:
+    """Decimals that resolve the values' span to a tenth of it (2.29 to 2.36 s: 3)."""
+    span = max(values) - min(values)
+    return max(0, 1 - math.floor(math.log10(span))) if span > 0 else 4
+
+
+def title(rows: list[dict], y: str, failed: int) -> str:
+    """The quantity, its range and span relative to its size, the points and those failed."""
+    values = np.array([r[y] for r in rows], dtype=float)
+    unit = quantity_unit(y, rows[0])
+    shown = "" if unit in (None, "-", "mixed units") else f" {unit}"
+    lo, hi = float(values.min()), float(values.max())
+    size = max(abs(lo), abs(hi))
+    span = f" ({(hi - lo) / size:.1%} of its size)" if size > 0 else ""
+    note = f", {failed} failed left out" if failed else ""
+    d = decimals(list(values))
+    return f"{y}: {lo:.{d}f} to {hi:.{d}f}{shown}{span}\n{len(rows)} points{note}"
 
 
 def _stem(args: argparse.Namespace) -> Path:
@@ -148,6 +174,16 @@ def _stem(args: argparse.Namespace) -> Path:
     parts = [args.y, "by", args.x] + ([args.hue] if args.hue else [])
     name = "_".join(re.sub(r"[^A-Za-z0-9]+", "-", p).strip("-") for p in parts)
     return args.dir / f"plot_{name}"
+
+
+def draw(rows: list[dict], args: argparse.Namespace, failed: int) -> Figure:
+    """The figure of the solved rows (a line plot or a heat map), ``failed`` points counted."""
+    fig = Figure(figsize=(5.2, 3.6))
+    (_heatmap if args.kind == "heatmap" else _line)(fig, rows, args)
+    fig.suptitle(title(rows, args.y, failed), fontsize=9)
+    fig.subplots_adjust(top=0.82, bottom=0.15, left=0.15, right=0.72 if args.hue and
+                        args.kind != "heatmap" else 0.95)  # fmt: skip
+    return fig
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -160,10 +196,7 @@ def main(argv: list[str] | None = None) -> int:
         if not solved:
             raise SweepError(f"{args.dir}: no solved point to plot")
         with mpl.rc_context(STYLE):
-            fig = Figure(figsize=(5.2, 3.6))
-            (_heatmap if args.kind == "heatmap" else _line)(fig, solved, args)
-            note = f", {failed} failed left out" if failed else ""
-            fig.suptitle(f"{args.y} ({len(solved)} points{note})", fontsize=9)
+            fig = draw(solved, args, failed)
             stem = _stem(args)
             fig.savefig(f"{stem}.png")
             fig.savefig(f"{stem}.svg", metadata={"Date": None})
