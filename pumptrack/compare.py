@@ -52,8 +52,8 @@ def _label(folder: Path, summary: dict) -> str:
     return f"{name}, T = {summary['T']:.3f} s, {verdict}"
 
 
-def draw(folders: list[Path], out: Path) -> Path:
-    """The comparison figure of these results folders, written to ``out`` (.png or .svg)."""
+def figure(folders: list[Path]) -> Figure:
+    """The comparison figure of these results folders (drawn in the figures' STYLE)."""
     runs = [(folder, *_run(folder)) for folder in folders]
     names = {s["track"]["name"] for _, s, _, _ in runs}
     if len(names) != 1:
@@ -74,11 +74,20 @@ def draw(folders: list[Path], out: Path) -> Path:
         axes[2].axhline(0.0, color=BOUND, ls=":", lw=0.9, label="N = 0: below, the ground pulls")
         for ax, (_, ylabel) in zip(axes, PANELS, strict=True):
             ax.set_ylabel(ylabel)
-        axes[-1].set_xlabel(f"{runs[0][2]} (the track's coordinate)")
+        coordinate, track = runs[0][2], runs[0][1]["track"]
+        unit = track.get("units", {}).get(coordinate, "-").split(":")[0].strip()
+        axes[-1].set_xlabel(f"{coordinate} [{unit}] (the track's coordinate)")
         axes[0].set_title(f"How the pumping differs on {names.pop()}")
         bottom = legend_below(fig, axes, ncols=1)
         frame(fig, bottom=bottom + 0.45)
-        out.parent.mkdir(parents=True, exist_ok=True)
+    return fig
+
+
+def draw(folders: list[Path], out: Path) -> Path:
+    """The comparison figure of these results folders, written to ``out`` (.png or .svg)."""
+    fig = figure(folders)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with mpl.rc_context(STYLE):
         save(fig, out.parent, out.stem, ("png",) if out.suffix == ".png" else ("png", "svg"))
     return out
 

@@ -16,7 +16,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from pumptrack.event_rollout import FLIGHT, LANDING, LIFT_OFF, HybridRun
-from pumptrack.figure_kit import STYLE, save
+from pumptrack.figure_kit import STYLE, legend_on_top, save
 from pumptrack.hybrid_model import HybridModel
 from pumptrack.hybrid_output import RunTable
 
@@ -61,7 +61,6 @@ def _side_view(ax, model: HybridModel, run: HybridRun, tab: RunTable) -> None:
                     textcoords="offset points", ha="center", fontsize=6.5)  # fmt: skip
     ax.set_xlabel("x [m]")
     ax.set_ylabel("z [m] (not to scale)")
-    ax.legend(loc="upper right", ncols=4)
 
 
 def _gap_and_force(ax, run: HybridRun, tab: RunTable) -> None:
@@ -97,6 +96,7 @@ def draw(model: HybridModel, run: HybridRun, tab: RunTable) -> Figure:
     _speed_and_energy(axes[2], run, tab)
     axes[0].set_title(f"{model.track.name}: flights shaded/coloured, {len(run.events)} events")
     fig.tight_layout()
+    legend_on_top(axes[0], ncols=4)
     return fig
 
 
@@ -138,7 +138,6 @@ def draw_rides(model: HybridModel, rides: list[tuple[str, HybridRun, RunTable]])
                 bottom.axvspan(p.t0, p.t1, color=colour, alpha=0.15, lw=0)
     top.set_xlabel(f"{model.track.coordinate} [m]")
     top.set_ylabel("bike height z [m]")
-    top.legend(loc="upper left", fontsize=7)
     top.set_title("flights thick (^ lift-off, v landing)", fontsize=9)
     middle.set_yscale("symlog", linthresh=1e-3)
     middle.set_xlim(top.get_xlim())
@@ -147,6 +146,7 @@ def draw_rides(model: HybridModel, rides: list[tuple[str, HybridRun, RunTable]])
     bottom.set_xlabel("t [s]")
     bottom.set_ylabel("bike speed [m/s] (flights shaded)")
     fig.tight_layout()
+    legend_on_top(top, "upper left")
     return fig
 
 

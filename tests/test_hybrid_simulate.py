@@ -8,12 +8,13 @@ import json
 import subprocess
 import sys
 
+import matplotlib as mpl
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from pumptrack import dynamics, input_schedule, tracks
+from pumptrack import dynamics, input_schedule, ride_figures, tracks
 from pumptrack import simulate as simulate_cli
 from pumptrack.event_rollout import (
     LANDING,
@@ -23,11 +24,13 @@ from pumptrack.event_rollout import (
     simulate,
     start_state,
 )
+from pumptrack.figure_kit import STYLE
 from pumptrack.hybrid_model import HybridModel
 from pumptrack.input_schedule import InputSchedule
 from pumptrack.rollout import simulate as simulate_ground
 from pumptrack.scenarios import roller_benchmark as bench
 from pumptrack.sources import REPO
+from tests import figure_checks
 
 P = bench.PARAMS
 
@@ -246,3 +249,22 @@ def test_the_ride_figure_marks_the_flight(tmp_path) -> None:
     assert pngs and svgs and all((out / n).stat().st_size > 10_000 for n in pngs)
     text = svgs[0].read_text(encoding="utf-8").lower()
     assert "lift-off" in text and "landing" in text  # absent from a ride without jumps
+
+
+def test_the_ride_figures_name_their_units_and_keep_legends_off_the_data(
+    tmp_path, monkeypatch
+) -> None:
+    """The ride figure of a run with a flight, and the figure that compares rides (solve with
+    --jumps), pass the figure-layout checks: units on every axis, no legend over a line."""
+    drawn = []
+    draw = ride_figures.draw
+    monkeypatch.setattr(ride_figures, "draw", lambda *a: drawn.append(a) or draw(*a))
+    assert simulate_cli.main(["--scenario", "roller-benchmark", "--jumps", "--quiet", "--out",
+                              str(tmp_path)]) == 0  # fmt: skip
+    ((model, run, tab),) = drawn
+    with mpl.rc_context(STYLE):
+        for fig in (draw(model, run, tab), ride_figures.draw_rides(model, [("u = 0", run, tab)])):
+            figure_checks.render(fig)
+            assert figure_checks.misplaced_texts(fig)[0] == []
+            assert not figure_checks.axes_without_units(fig)
+            assert not figure_checks.legends_over_data(fig)

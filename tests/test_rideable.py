@@ -30,6 +30,7 @@ from pumptrack.nlp import OcpResult
 from pumptrack.problem import OcpSettings
 from pumptrack.rideable import judge
 from pumptrack.tracks.__main__ import show
+from tests import figure_checks
 
 
 @pytest.mark.parametrize("name", riders.preset_names())
@@ -356,6 +357,10 @@ def test_compare_draws_two_runs_and_refuses_what_it_cannot(tmp_path, capsys) -> 
     out = tmp_path / "cmp" / "pumping.png"
     assert compare.main([str(free), str(capped), "--out", str(out)]) == 0
     assert out.stat().st_size > 20_000
+    fig = figure_checks.render(compare.figure([free, capped]))
+    assert figure_checks.misplaced_texts(fig) == ([], [])
+    assert not figure_checks.axes_without_units(fig) and not figure_checks.legends_over_data(fig)
+    assert fig.axes[-1].get_xlabel() == "phi [rad] (the track's coordinate)"
     other = tmp_path / "rollers"
     assert solve.main(["--quiet", "--no-figures", "--track", "rollers", "--ideal", "--out",
                        str(other)]) == 0  # fmt: skip
