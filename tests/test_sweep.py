@@ -19,7 +19,7 @@ import pytest
 from pumptrack import ocp
 from pumptrack.figure_kit import STYLE
 from pumptrack.problem import OcpSettings
-from pumptrack.sweep import plot, spec, warm
+from pumptrack.sweep import plot, spec, units, warm
 from pumptrack.sweep.__main__ import main
 from pumptrack.sweep.points import resolve, sample_rows, settings_of
 from pumptrack.sweep.progress import Progress
@@ -353,3 +353,18 @@ def test_pumptrack_sweep_is_the_same_command(tmp_path: Path, capsys) -> None:
     path = write(tmp_path, "[grid]\nT = [-1.0]\n")
     assert pumptrack_main(["sweep", str(path), "--out", str(tmp_path / "o")]) == 2
     assert "T must be positive" in capsys.readouterr().err
+
+
+def test_every_number_of_a_summary_has_a_unit(solved: Path) -> None:
+    """Each number column a sweep's results.parquet can hold (a solve's summary.json flattened)
+    gets a unit for the plot's axis; a few spot checks against the summary's own names."""
+    summary = json.loads((solved / "summary.json").read_text(encoding="utf-8"))
+    row = flatten({k: v for k, v in summary.items() if k != "trajectory_columns"})
+    numbers = [k for k, v in row.items() if isinstance(v, (int, float)) and not isinstance(v, bool)]
+    assert len(numbers) > 100
+    assert [k for k in numbers if units.quantity_unit(k, row) is None] == []
+    expected = {"T": "s", "s_T": "rad", "contact.normal_force_min_N": "N", "settings.m_r": "kg",
+                "rider.work_link_J": "J", "lap_time_reduction_percent": "%",
+                "settings.l_bounds[1]": "m", "passive.l_min.contact.grip_max_t": "s"}  # fmt: skip
+    assert {k: units.quantity_unit(k, row) for k in expected} == expected
+    assert units.setting_unit("x0[1]", row) == "rad/s" and units.setting_unit("m_r", row) == "kg"

@@ -3,10 +3,10 @@ quantity's (a flattened summary.json entry: ``contact.normal_force_min_N``, ``T`
 
 A setting's unit is the option table's (:mod:`pumptrack.options`; ``params.NAME`` and
 ``KEY[i]`` as their option), a track parameter's (``param.NAME``) the track's own ``[units]``
-as the row carries them (``track.units.NAME``). A quantity's unit is read from its last name:
-summary.json says a unit by the name's suffix (``_N``, ``_W``, ``_J``, ``_m``, ``_m_s``,
-``_percent``, ``_seconds``; ``_t`` and ``t`` are times), and :data:`NAMED` holds the names
-without one. None: not known (the label then shows the name alone).
+as the row carries them (``track.units.NAME``). A quantity's unit is read from its innermost
+name that tells one: summary.json says a unit by a name's suffix (:data:`SUFFIXES`: ``_N``,
+``_W``, ``_J``, ``_m``, ``_time``, ...), :data:`NAMED` and :data:`ALONG` hold the names without
+one. None: not known (the label then shows the name alone).
 """
 
 from __future__ import annotations
@@ -18,13 +18,15 @@ from pumptrack.sweep.spec import ELEMENT
 
 #: Units by the suffix of a quantity's last name, longest first.
 SUFFIXES = (("_m_s", "m/s"), ("_percent", "%"), ("_seconds", "s"), ("seconds", "s"),
-            ("_N", "N"), ("_W", "W"), ("_J", "J"), ("_m", "m"), ("_t", "s"))  # fmt: skip
+            ("_time", "s"), ("_N", "N"), ("_W", "W"), ("_J", "J"), ("_m", "m"),
+            ("_t", "s"))  # fmt: skip
 #: The summary's names in the track coordinate's unit.
-ALONG = ("s_T", "target", "length")
+ALONG = ("s_T", "target", "length", "lap", "phi_T")
 #: Units of the summary's other names that carry none in a suffix.
 NAMED = {
-    "T": "s", "t": "s", "t_first": "s", "t_last": "s", "delta_t": "s", "passive_best_time": "s",
-    "time_to_target": "s", "compared_time": "s", "lap_times": "s", "lap_time_s": "s",
+    "T": "s", "t": "s", "t_first": "s", "t_last": "s", "delta_t": "s",
+    "time_to_target": "s", "compared_time": "s", "passive_time_to_lap": "s", "delta_v": "m/s",
+    "speed_2_89": "m/s", "lap_times": "s", "lap_time_s": "s",
     "speed_0": "m/s", "speed_T": "m/s", "mean_speed": "m/s", "speed_gain": "m/s",
     "l0": "m", "l_bounds": "m", "u_min": "m/s^2",
     "u_max": "m/s^2", "u_bounds": "m/s^2", "grip_max": "-", "max": "-", "limit": "-",
