@@ -12,6 +12,7 @@ import pytest
 from pumptrack import derived, dynamics, layout, ocp, report_text, solve, tracks
 from pumptrack.params import Params
 from pumptrack.problem import OcpSettings
+from pumptrack.rideable import judge
 from pumptrack.rollout import simulate
 from pumptrack.tracks.arclength import line_speed
 
@@ -174,3 +175,8 @@ def test_grip_is_reported_only_where_the_ground_carries_a_share_of_the_weight() 
     assert f"under {derived.GRIP_MIN_LOAD:.0%} of the weight" in sentence
     none = {**contact, "grip_max": None, "grip_max_t": None, "grip_max_dist_m": None}
     assert "never carries" in report_text.grip_sentence(none)
+    verdict = judge(d, OcpSettings(track=track), traj.x, traj.u)  # against asphalt's mu
+    assert verdict["grip"]["max"] == contact["grip_max"] and not verdict["grip"]["ok"]
+    (why,) = [w for w in verdict["reasons"] if "friction" in w]
+    short = verdict["grip"]["excess_max_N"]
+    assert f"needs {short:.0f} N more friction than grip" in why and short > 0
