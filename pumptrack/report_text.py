@@ -245,12 +245,12 @@ def render(summary: dict, figure_names: list[str], scenarios: tuple[Scenario, ..
         embed("states", figure_names),
         embed("passive", figure_names),
     ]
-    if "guide" in summary:
-        head += ["## The pumping guide", guide_text.section(summary, figure_names, embed)]
     tail: list[str] = []
     for scenario in scenarios:
         head, more = scenario.report_sections(summary, figure_names, embed, head)
         tail += more
+    if "guide" in summary:
+        head += ["## The pumping guide", guide_text.section(summary, figure_names, embed)]
     sections = [
         *head,
         "## The solver",

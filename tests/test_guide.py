@@ -95,3 +95,16 @@ def test_a_solve_writes_the_guide(tmp_path: Path):
     habits = summary["guide"]["habits"]
     assert max(habits["crest -> trough"], key=habits["crest -> trough"].get) == "extend"
     assert max(habits["trough -> crest"], key=habits["trough -> crest"].get) == "compress"
+
+
+def test_the_papers_report_has_the_guide(solved: Path):
+    """The paper's scenario writes its own report sections; the guide's is there too, with
+    one table row per stretch of summary.json."""
+    report = (solved / "report.md").read_text()
+    summary = json.loads((solved / "summary.json").read_text())
+    assert "## The pumping guide" in report
+    section = report.split("## The pumping guide")[1].split("\n## ")[0]
+    rows = [line for line in section.splitlines() if line.startswith("| ") and "---" not in line]
+    assert len(rows) - sum(1 for line in rows if line.startswith("| from")) == len(
+        summary["guide"]["stretches"]
+    )
