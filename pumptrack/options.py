@@ -691,6 +691,14 @@ ALL: tuple[Option, ...] = (
         metavar="N",
     ),
     Option(
+        "retry-failed",
+        FLAG,
+        "run the stored points that failed again (a restart otherwise runs only the missing "
+        "ones); their new rows replace the old",
+        (SWEEP_RUN,),
+        default=False,
+    ),
+    Option(
         "keep-trajectories",
         FLAG,
         "write each point's trajectory.csv to DIR/trajectories/<id>.csv",

@@ -368,3 +368,29 @@ def test_every_number_of_a_summary_has_a_unit(solved: Path) -> None:
                 "settings.l_bounds[1]": "m", "passive.l_min.contact.grip_max_t": "s"}  # fmt: skip
     assert {k: units.quantity_unit(k, row) for k in expected} == expected
     assert units.setting_unit("x0[1]", row) == "rad/s" and units.setting_unit("m_r", row) == "kg"
+
+
+@pytest.mark.slow  # a local cluster, twice
+@needs_native
+def test_failed_points_say_why_and_retry_failed_runs_them_again(tmp_path: Path, capsys) -> None:
+    """With max_iter = 2 every point stops at IPOPT's iteration limit: stored as failed with a
+    reason; a restart runs nothing but says how to retry; --retry-failed runs them again."""
+    path = write(tmp_path, "[base]\nT = 1.0\nmax_iter = 2\n[grid]\nm_r = [75, 80]\n")
+    out = tmp_path / "out"
+    assert main([str(path), "--out", str(out), "--workers", "1", "--quiet"]) == 1
+    rows = pq.read_table(out / "results.parquet").to_pylist()
+    assert [r["success"] for r in rows] == [False, False]
+    for r in rows:
+        assert r["reason"] == (f"ipopt stopped: Maximum_Iterations_Exceeded after 2 iterations, "
+                               f"constraint violation {r['max_path_violation']:.1e}")  # fmt: skip
+    capsys.readouterr()
+    assert main([str(path), "--out", str(out), "--workers", "1", "--quiet"]) == 1
+    said = capsys.readouterr()
+    assert "2 stored points failed; --retry-failed runs them again" in said.err
+    assert "0 solved and 0 failed in this run" in said.out
+    assert main([str(path), "--out", str(out), "--workers", "1", "--quiet", "--retry-failed"]) == 1
+    said = capsys.readouterr()
+    assert "0 solved and 2 failed in this run" in said.out and "retried 2" in said.out
+    record = json.loads((out / "sweep.json").read_text())
+    assert [r["retried"] for r in record["runs"]] == [0, 0, 2]
+    assert len(pq.read_table(out / "results.parquet")) == 2

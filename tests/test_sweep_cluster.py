@@ -199,3 +199,30 @@ def test_running_cluster_worker_and_client_killed(
     _check_folder(sweep_file, out, before, capsys.readouterr().out)
     workers = {r["worker"] for r in pq.read_table(out / "results.parquet").to_pylist()}
     assert len(workers - {None}) >= 2  # the points ran on the cluster's workers
+
+
+@pytest.mark.slow  # a local cluster started by the command, then stopped with SIGTERM
+@needs_native
+def test_sigterm_stores_what_finished_and_records_the_running_points(
+    sweep_file: Path, tmp_path: Path
+) -> None:
+    """SIGTERM ends a sweep as Ctrl-C does: exit 130, results.parquet of what finished, and
+    sweep.json's run lists the points still running as interrupted (none of them stored)."""
+    out = tmp_path / "out"
+    preload = [str(tmp_path / "fault.py")]
+    env = {**os.environ, "DASK_DISTRIBUTED__WORKER__PRELOAD": json.dumps(preload)}
+    run = subprocess.Popen(_command(sweep_file, out, "--workers", "2", "--quiet"), env=env,
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE)  # fmt: skip
+    try:
+        _wait_for(lambda: _stored(out) >= 2 or run.poll() is not None)
+        run.send_signal(signal.SIGTERM)
+        _, err = run.communicate(timeout=120)
+    finally:
+        run.kill()
+    assert run.returncode == 130, err.decode()
+    record = json.loads((out / "sweep.json").read_text())
+    last = record["runs"][-1]
+    stored = _stored_ids(out)
+    assert last["interrupted"] and last["end"] is not None
+    assert last["interrupted_points"] and not set(last["interrupted_points"]) & stored
+    assert len(pq.read_table(out / "results.parquet")) == len(stored) < N_POINTS

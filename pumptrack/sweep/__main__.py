@@ -1,17 +1,20 @@
 """``python -m pumptrack.sweep``: run a parameter study, or plot one.
 
     python -m pumptrack.sweep SWEEP.toml --out DIR [--scheduler ADDRESS] [--workers N]
-        [--keep-trajectories] [--warm-start AXIS] [--quiet]
+        [--keep-trajectories] [--warm-start AXIS] [--retry-failed] [--quiet]
     python -m pumptrack.sweep plot DIR --x SETTING --y QUANTITY [--hue SETTING]
         [--kind line|heatmap] [--where SETTING=VALUE ...]
 
 Exit status: 0 every point stored and solved, 1 some point failed (recorded) or was not run,
-2 bad input (nothing run), 130 interrupted (what finished is stored; run again to finish).
+2 bad input (nothing run), 130 interrupted by Ctrl-C or SIGTERM (what finished is stored, the
+points running are recorded in sweep.json as interrupted; run again to finish). A failed
+point's row says why (``reason``); ``--retry-failed`` runs the stored failed points again.
 """
 
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from typing import TYPE_CHECKING
 
@@ -44,6 +47,12 @@ def _say(line: str) -> None:
     print(line, file=sys.stderr)
 
 
+def _terminate(signum: int, frame: object) -> None:
+    """SIGTERM ends a sweep as Ctrl-C does: what finished stored, the running points
+    recorded as interrupted."""
+    raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point; see the module docstring for the exit status."""
     # lazy: the OCP, Dask and matplotlib behind these are not needed for --help or a bad spec
@@ -56,6 +65,7 @@ def main(argv: list[str] | None = None) -> int:
     if args[:1] == ["plot"]:
         return plot.main(args[1:])
     store: Store | None = None
+    previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         opts = parser().parse_args(args)
         if opts.workers is not None and opts.workers < 1:
@@ -79,6 +89,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"\ninterrupted{where}", file=sys.stderr)
         return 130
     finally:
+        signal.signal(signal.SIGTERM, previous)
         if store is not None:
             store.close()
 
@@ -88,13 +99,19 @@ def _run(store: Store, opts: argparse.Namespace) -> int:
     # lazy: as in main (Dask)
     from pumptrack.sweep.run import connect, run
 
-    if len(store.stored()) == len(store.points):  # nothing to run: no cluster
+    stored = store.stored()
+    failed = sum(not row["success"] for row in stored.values())
+    if opts.retry_failed and failed:
+        _say(f"pumptrack: running the {failed} stored points that failed again (--retry-failed)")
+    elif failed:
+        _say(f"pumptrack: {failed} stored points failed; --retry-failed runs them again")
+    if len(stored) - (failed if opts.retry_failed else 0) == len(store.points):  # no cluster
         outcome = run(store, None, opts.keep_trajectories, opts.warm_start, quiet=opts.quiet)
     else:
         client, cluster = connect(opts.scheduler, opts.workers)
         try:
             outcome = run(store, client, opts.keep_trajectories, opts.warm_start,
-                          quiet=opts.quiet)  # fmt: skip
+                          quiet=opts.quiet, retry_failed=opts.retry_failed)  # fmt: skip
         finally:
             client.close()
             if cluster is not None:

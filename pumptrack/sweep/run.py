@@ -17,6 +17,7 @@ import signal
 import time
 import uuid
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
@@ -49,6 +50,9 @@ class Outcome:
     done: int = 0  #: stored, IPOPT succeeded
     failed: int = 0  #: stored, IPOPT failed or the point raised
     lost: int = 0  #: cancelled with the cluster (not stored: a restart runs them)
+    retried: int = 0  #: stored failed points run again (--retry-failed)
+    #: ids of the points running when the run was interrupted (not stored: a restart runs them)
+    interrupted_points: list[str] = field(default_factory=list)
     statuses: Counter = field(default_factory=Counter)
     iterations: dict[str, list[int]] = field(default_factory=lambda: {"cold": [], "warm": []})
     seconds: float = 0.0
@@ -69,7 +73,12 @@ class Outcome:
             if its:
                 lines.append(f"IPOPT iterations, {kind} starts: {len(its)} points, "
                              f"mean {sum(its) / len(its):.1f}")  # fmt: skip
-        missing = self.points - self.stored_before - ran
+        if self.retried:
+            lines.append(f"retried {self.retried} stored points that had failed")
+        if self.interrupted_points:
+            lines.append(f"interrupted: {len(self.interrupted_points)} points were running "
+                         "(recorded in sweep.json as interrupted, not stored)")  # fmt: skip
+        missing = self.points - self.stored_before - ran + self.retried
         if missing:
             lines.append(f"{missing} points not run: run the same command again to run them")
         lines.append(f"wrote results.parquet and sweep.json to {out}/")
@@ -86,6 +95,8 @@ class Outcome:
             "statuses": dict(self.statuses),
             "seconds": round(self.seconds, 3),
             "interrupted": self.interrupted,
+            "retried": self.retried,
+            "interrupted_points": self.interrupted_points,
         }
 
 
@@ -129,6 +140,20 @@ def connect(scheduler: str | None, workers: int | None) -> tuple[Client, LocalCl
     return client, None
 
 
+def reason(row: dict[str, Any]) -> str | None:
+    """Why a stored point failed, in one line (None for a solved one): the solver's status
+    with its iterations and constraint violation, or the error the point raised."""
+    if row.get("success"):
+        return None
+    status = str(row.get("status"))
+    if status.startswith("error:"):
+        return status
+    its, viol = row.get("ipopt_iterations"), row.get("max_path_violation")
+    where = f" after {its} iterations" if its is not None else ""
+    gap = f", constraint violation {viol:.1e}" if isinstance(viol, float) else ""
+    return f"{row.get('solver', 'the solver')} stopped: {status}{where}{gap}"
+
+
 def _error(exc: BaseException) -> str:
     """A task's exception as one short line."""
     text = " ".join(str(exc).split())
@@ -151,17 +176,22 @@ def run(
     warm_axis: str | None = None,
     stream: TextIO | None = None,
     quiet: bool = False,
+    retry_failed: bool = False,
 ) -> Outcome:
     """Run the points missing from the (opened) store on ``client``'s cluster (None: there are
-    none), each stored as it finishes; results.parquet and sweep.json are written at the end,
-    also on KeyboardInterrupt (which passes through)."""
+    none), and with ``retry_failed`` the stored ones that failed, each stored as it finishes;
+    results.parquet and sweep.json are written at the end, also on KeyboardInterrupt (which
+    passes through)."""
     nworkers = sum(client.nthreads().values()) if client is not None else 0
     address = client.scheduler.address if client is not None else None
     store.begin({"scheduler": address, "threads": nworkers, "warm_start": warm_axis,
-                 "keep_trajectories": keep_trajectories})  # fmt: skip
+                 "keep_trajectories": keep_trajectories, "retry_failed": retry_failed})  # fmt: skip
     points = store.points
     stored = store.stored()
-    outcome = Outcome(points=len(points), stored_before=len(stored))
+    if retry_failed:
+        stored = {k: row for k, row in stored.items() if row.get("success")}
+    outcome = Outcome(points=len(points), stored_before=len(store.stored()))
+    outcome.retried = outcome.stored_before - len(stored)
     progress = Progress(len(points), len(stored), stream, quiet)
     try:
         todo = [p for p in points if p.id not in stored]
@@ -204,6 +234,18 @@ def _run(
         return future
 
     completed = as_completed([submit(p) for p in plan.heads])
+    try:
+        _collect(completed, pending, store, progress, outcome, plan, submit)
+    except KeyboardInterrupt:
+        outcome.interrupted_points = sorted(p.id for p in pending.values())
+        raise
+
+
+def _collect(
+    completed: as_completed, pending: dict[str, Point], store: Store, progress: Progress,
+    outcome: Outcome, plan: warm.Chains, submit: Callable[..., Future],
+) -> None:  # fmt: skip
+    """Store each point as it comes back; submit the point that starts from it."""
     for future in completed:
         point = pending.pop(str(future.key))
         solved = future.status == "finished"
@@ -213,12 +255,12 @@ def _run(
         if solved:
             result = future.result()
             row = {"success": result["row"]["ipopt_success"], **result["row"]}
-            store.put(point, row, result["trajectory"])
             kind = "warm" if row["warm_from"] else "cold"
             outcome.iterations[kind].append(row["ipopt_iterations"])
         else:
             row = {"status": _error(future.exception()), "success": False}
-            store.put(point, row, None)
+        row["reason"] = reason(row)
+        store.put(point, row, result["trajectory"] if solved else None)
         ok = bool(row["success"])
         outcome.statuses[row["status"] if solved else "error"] += 1
         outcome.done += ok
