@@ -12,6 +12,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.legend import Legend
+from matplotlib.patches import StepPatch
 from matplotlib.transforms import Bbox
 
 #: A unit in an axis label: the figures' convention, in brackets ("[m]", "[m/s]", "[-]").
@@ -81,13 +82,17 @@ def axes_without_units(fig: Figure) -> list[str]:
 
 
 def _display_points(ax: Axes) -> list[np.ndarray]:
-    """The drawn points of every line of an axes in display coordinates (segments sampled
-    every STEP_PX), those inside the axes only (the rest is clipped)."""
+    """The drawn points of every line (lines, stairs, line collections) of an axes in display
+    coordinates (segments sampled every STEP_PX), those inside the axes only (the rest is
+    clipped)."""
     paths: list[tuple[np.ndarray, bool]] = []
     for line in ax.lines:
         if line.get_visible():
             xy = line.get_transform().transform(np.asarray(line.get_xydata(), dtype=float))
             paths.append((xy, line.get_linestyle() not in ("None", "none", " ", "")))
+    for patch in ax.patches:  # stairs (the piecewise-constant input) are a patch
+        if isinstance(patch, StepPatch) and patch.get_visible():
+            paths.append((patch.get_transform().transform(patch.get_path().vertices), True))
     for collection in ax.collections:
         if isinstance(collection, LineCollection) and collection.get_visible():
             transform = collection.get_transform()
@@ -95,7 +100,6 @@ def _display_points(ax: Axes) -> list[np.ndarray]:
     box = ax.bbox
     out = []
     for xy, joined in paths:
-        xy = xy[np.all(np.isfinite(xy), axis=1)] if not joined else xy
         if joined and len(xy) > 1:
             a, b = xy[:-1], xy[1:]
             ok = np.all(np.isfinite(a), axis=1) & np.all(np.isfinite(b), axis=1)
@@ -103,7 +107,7 @@ def _display_points(ax: Axes) -> list[np.ndarray]:
             n = np.maximum(1, np.ceil(np.linalg.norm(b - a, axis=1) / STEP_PX)).astype(int)
             k = np.repeat(np.arange(len(a)), n)
             f = (np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)) / np.repeat(n, n)
-            xy = np.vstack([a[k] + f[:, None] * (b[k] - a[k]), b[-1:]]) if len(a) else a
+            xy = np.vstack([xy, a[k] + f[:, None] * (b[k] - a[k])])
         xy = xy[np.all(np.isfinite(xy), axis=1)]
         inside = ((xy[:, 0] >= box.x0) & (xy[:, 0] <= box.x1) & (xy[:, 1] >= box.y0)
                   & (xy[:, 1] <= box.y1))  # fmt: skip

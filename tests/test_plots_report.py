@@ -14,6 +14,7 @@ import matplotlib as mpl
 import numpy as np
 import pytest
 from matplotlib import image
+from matplotlib.figure import Figure
 
 from pumptrack import figure_kit, figures, passive, plots, report, report_text, results, tracks
 from pumptrack.evaluation import evaluate_solution
@@ -192,3 +193,24 @@ def test_figure_texts_fit_the_canvas_and_do_not_overlap(
         assert not clashes, clashes
         assert not figure_checks.axes_without_units(fig)
         assert not figure_checks.legends_over_data(fig)
+
+
+def test_the_layout_checks_see_a_legend_over_a_line_and_an_axis_without_unit() -> None:
+    """The checks above can fail: a legend drawn over a flat line (and over stairs), a y axis
+    labelled without a unit; the same line below an axes-top legend with room passes."""
+    with mpl.rc_context(figure_kit.STYLE):
+        fig = Figure(figsize=(4, 3))
+        ax = fig.subplots()
+        ax.plot([0, 1], [0.5, 0.5], label="flat")
+        ax.stairs([0.2, 0.8], [0, 0.5, 1], label="steps")
+        ax.set(xlabel="t [s]", ylabel="height", ylim=(0, 1))
+        ax.legend(loc="center")
+        figure_checks.render(fig)
+        assert figure_checks.axes_without_units(fig) == ["'': y 'height'"]
+        (covered,) = figure_checks.legends_over_data(fig)
+        assert covered.startswith("legend of '' covers")
+        ax.get_legend().remove()
+        ax.set_ylim(0, 0.9)
+        figure_kit.frame(fig)
+        figure_kit.legend_on_top(ax)
+        assert not figure_checks.legends_over_data(figure_checks.render(fig))
