@@ -125,7 +125,7 @@ def test_outputs_carry_contact_and_power(paper_out: Path) -> None:
     contact, rider = summary["contact"], summary["rider"]
     assert set(contact) == {
         "normal_force_min_N", "normal_force_min_t", "normal_force_max_N", "grip_max",
-        "grip_max_t", "lift_off",
+        "grip_max_t", "grip_max_dist_m", "lift_off",
     }  # fmt: skip
     assert set(rider) == {
         "work_link_J", "work_internal_J", "power_link_max_W", "power_internal_max_W",
