@@ -9,9 +9,10 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from pumptrack import passive, results, steady, steady_summary
+from pumptrack import guide, passive, results, steady, steady_summary
 from pumptrack.evaluation import Evaluation, evaluate_solution
 from pumptrack.guess import Guess
+from pumptrack.guide import Guide
 from pumptrack.initial_guesses import initial_guess
 from pumptrack.nlp import OcpResult, build_nlp
 from pumptrack.ocp import solve
@@ -33,6 +34,7 @@ class Solved:
     runs: list[PassiveRun]
     evaluation: Evaluation
     summary: dict
+    guide: Guide  #: the pumping guide of the optimum (summary["guide"])
 
 
 def _quiet(_: str) -> None:
@@ -57,7 +59,9 @@ def solve_problem(
     summary = results.summarize(result, runs, evaluation, scenarios, coasts)
     if settings.objective == "periodic":
         summary["periodic"] = steady_summary.summary(settings, result, outcome, runs)
-    return Solved(result, outcome, runs, evaluation, summary)
+    pumping = guide.of_run(result, evaluation.optimum)
+    summary["guide"] = pumping.as_dict()
+    return Solved(result, outcome, runs, evaluation, summary, pumping)
 
 
 def _solve(

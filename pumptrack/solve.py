@@ -22,7 +22,6 @@ from pathlib import Path
 
 from pumptrack import (
     __version__,
-    guide,
     guide_text,
     model_defaults,
     parallel,
@@ -269,11 +268,9 @@ def run(opts: dict, settings: OcpSettings) -> int:
               "IPOPT's, from the same guess (--solver chooses)", file=sys.stderr)  # fmt: skip
     summary["provenance"] = provenance.record(settings.track.spec.digest, opts.get("argv"))
     summary["model"] = opts.get("model")
-    pumping = guide.of_run(result, evaluation.optimum)
-    summary["guide"] = pumping.as_dict()
     results.write_trajectory(out / "trajectory.csv", result, evaluation.optimum)
     results.write_warm_start(out / results.WARM_START_FILE, result)
-    pumping.write_csv(out / "guide.csv")
+    solved.guide.write_csv(out / "guide.csv")
     result_files.write_summary(out / "summary.json", summary)
     written = ["trajectory.csv", "guide.csv", "summary.json", results.WARM_START_FILE]
     if result.success:

@@ -25,7 +25,7 @@ from pumptrack.sweep.points import resolve, sample_rows, settings_of
 from pumptrack.sweep.progress import Progress
 from pumptrack.sweep.spec import SweepError
 from pumptrack.sweep.store import Store
-from pumptrack.sweep.task import flatten, solve_point
+from pumptrack.sweep.task import flatten, solve_point, summary_row
 from tests import figure_checks
 from tests.conftest import needs_native
 
@@ -359,7 +359,7 @@ def test_every_number_of_a_summary_has_a_unit(solved: Path) -> None:
     """Each number column a sweep's results.parquet can hold (a solve's summary.json flattened)
     gets a unit for the plot's axis; a few spot checks against the summary's own names."""
     summary = json.loads((solved / "summary.json").read_text(encoding="utf-8"))
-    row = flatten({k: v for k, v in summary.items() if k != "trajectory_columns"})
+    row = summary_row(summary)
     numbers = [k for k, v in row.items() if isinstance(v, (int, float)) and not isinstance(v, bool)]
     assert len(numbers) > 100
     assert [k for k in numbers if units.quantity_unit(k, row) is None] == []

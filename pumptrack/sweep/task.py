@@ -37,6 +37,17 @@ NEIGHBOUR_OPTIONS = {
 }
 #: summary.json entries left out of a row: the unit of each trajectory.csv column
 NOT_IN_ROW = ("trajectory_columns",)
+#: the guide's entries left out of a row: its stretches (guide.csv's rows, one per feature the
+#: run passes, not numbers of the point) and their units; its habits stay
+GUIDE_NOT_IN_ROW = ("stretches", "columns")
+
+
+def summary_row(summary: dict) -> dict[str, Any]:
+    """A point's summary.json as the scalars of its row (:func:`flatten`)."""
+    kept = {k: v for k, v in summary.items() if k not in NOT_IN_ROW}
+    if "guide" in kept:
+        kept["guide"] = {k: v for k, v in kept["guide"].items() if k not in GUIDE_NOT_IN_ROW}
+    return flatten(json.loads(json.dumps(kept)))
 
 
 def flatten(value: Any, prefix: str = "") -> dict[str, Any]:
@@ -107,12 +118,10 @@ def solve_point(
     options = {"ipopt": NEIGHBOUR_OPTIONS} if neighbour_ipopt else None
     solved = solve_problem(settings, opts.get("backend", "native"), guess, solver_options=options,
                            scenarios=for_track(settings.track))  # fmt: skip
-    result, evaluation, summary = solved.result, solved.evaluation, dict(solved.summary)
-    for key in NOT_IN_ROW:
-        summary.pop(key, None)
+    result, evaluation = solved.result, solved.evaluation
     row = {
         "status": result.status,
-        **flatten(json.loads(json.dumps(summary))),
+        **summary_row(solved.summary),
         "point_seconds": time.perf_counter() - start,
         "point_cpu_seconds": time.process_time() - cpu,
         "worker": _worker(),

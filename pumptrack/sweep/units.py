@@ -31,7 +31,7 @@ NAMED = {
     "l0": "m", "l_bounds": "m", "u_min": "m/s^2",
     "u_max": "m/s^2", "u_bounds": "m/s^2", "grip_max": "-", "max": "-", "limit": "-",
     "share": "-", "max_relative": "-", "laps": "laps", "ipopt_iterations": "-", "N": "-",
-    "max_iter": "-", "tol": "-", "constr_viol_tol": "-",
+    "max_iter": "-", "tol": "-", "constr_viol_tol": "-", "habits": "-",
 }  # fmt: skip
 #: Names whose values mix units (the objective's depends on its kind, the defects' on the state
 #: element): labelled so.
