@@ -1,4 +1,6 @@
-"""``python -m pumptrack.tracks list | show NAME|FILE``: the built-in tracks, or one described.
+"""``python -m pumptrack.tracks list | show NAME|FILE | new KIND --out FILE.toml``: the built-in
+tracks, one described, or a new track file written from a builder's numbers
+(:mod:`pumptrack.tracks.templates`).
 
 ``show`` loads the track (checks its geometry, builds its jet on first use) and prints its keys,
 parameters with units, defaults, the model a solve on it uses unless told (realistic or ideal,
@@ -10,10 +12,14 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
+from typing import NoReturn
 
 from pumptrack import layout, loss_presets, riders, tracks
 from pumptrack.tracks.arclength import arc_length
 from pumptrack.tracks.spec import MODELS
+from pumptrack.tracks.templates import TEMPLATES
+from pumptrack.tracks.templates.checks import TemplateError
 
 
 def _facts(track: tracks.Track) -> list[str]:
@@ -70,20 +76,43 @@ def show(name: str) -> str:
     return "\n".join([*lines, *_model(track)])
 
 
+class _OneLineParser(argparse.ArgumentParser):
+    """Refuses bad arguments in one line (TemplateError) instead of usage and a message."""
+
+    def error(self, message: str) -> NoReturn:
+        raise TemplateError(message)
+
+
+def _new(args: argparse.Namespace) -> list[Path]:
+    """Write a template's track file; the paths written."""
+    out = Path(args.out)
+    if out.suffix != ".toml" or not out.parent.is_dir():
+        raise TemplateError(f"--out {args.out}: must be a .toml file in an existing folder")
+    return TEMPLATES[args.kind].write(args, out)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; exit status 0, or 2 on a bad track."""
-    p = argparse.ArgumentParser(prog="python -m pumptrack.tracks", description=__doc__)
+    """Entry point; exit status 0, or 2 on a bad track or template parameter."""
+    p = _OneLineParser(prog="python -m pumptrack.tracks", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="the built-in tracks")
     one = sub.add_parser("show", help="describe a built-in track or a track file")
     one.add_argument("track", help="a built-in name or a .toml file")
-    args = p.parse_args(argv)
-    if args.command == "list":
-        for name in tracks.builtin_names():
-            print(f"{name:12s} {tracks.spec_of(name).description}")
-        return 0
+    new = sub.add_parser("new", help="write a track file from a builder's numbers")
+    kinds = new.add_subparsers(dest="kind", required=True)
+    for name, template in TEMPLATES.items():
+        kind = kinds.add_parser(name, help=template.HELP, description=template.__doc__)
+        kind.add_argument("--out", required=True, help="the track file to write (.toml)")
+        template.arguments(kind)
     try:
-        print(show(args.track))
+        args = p.parse_args(argv)
+        if args.command == "list":
+            for name in tracks.builtin_names():
+                print(f"{name:12s} {tracks.spec_of(name).description}")
+        elif args.command == "new":
+            print("wrote " + ", ".join(str(path) for path in _new(args)))
+        else:
+            print(show(args.track))
     except ValueError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

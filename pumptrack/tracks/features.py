@@ -5,8 +5,9 @@ Everything is measured on the track's jet along the line (distances in metres fr
 same answer a builder would get with a tape, a level and an inclinometer:
 
 - **Crests and troughs** are the local maxima and minima of the height z along the line that
-  stand out by at least :data:`MIN_PROMINENCE_M` (scipy's topographic prominence), so survey
-  noise and the gentle rise of a berm are not rollers; each is placed where z' = 0 exactly.
+  stand out by at least :data:`MIN_PROMINENCE_M` (scipy's topographic prominence, within
+  :data:`PROMINENCE_WINDOW_M`), so survey noise and the lowest point of a flat run are not
+  rollers or troughs; each is placed where z' = 0 exactly.
   A roller's height is its crest above the mean of the lowest points either side (to the next
   crest, or to the end of an open track). A line that climbs a berm's wall (the paper's torus)
   has its crest there: it is listed as a roller, its height the climb.
@@ -41,6 +42,9 @@ from pumptrack.tracks.track import Track
 KINDS = ("crest", "trough", "berm entry", "apex", "berm exit")
 #: A crest or trough must stand out by this much [m]: more than survey noise, less than a roller.
 MIN_PROMINENCE_M = 0.03
+#: ... within this length of line centred on it [m]: a dip in a long flat run is no trough,
+#: a roller is shorter than this.
+PROMINENCE_WINDOW_M = 10.0
 #: A berm turns tighter than this radius [m] (a pump-track berm is 2-10 m; a sweeping bend
 #: of a straight is not one).
 BERM_MAX_RADIUS_M = 15.0
@@ -168,11 +172,12 @@ def _feature(g: _Grid, kind: str, s: float, label: str) -> Feature:
 def _extrema(track: Track, g: _Grid, z: FloatArray, kind: str) -> list[Feature]:
     """Prominent maxima of z (pass -z for minima), each refined to where z' = 0."""
     n = z.shape[0]
+    window = round(PROMINENCE_WINDOW_M / (g.m[1] - g.m[0]))
     if track.closed:  # three laps, so prominence sees around the start; keep the middle one
-        peaks, _ = find_peaks(np.tile(z, 3), prominence=MIN_PROMINENCE_M)
+        peaks, _ = find_peaks(np.tile(z, 3), prominence=MIN_PROMINENCE_M, wlen=window)
         peaks = peaks[(peaks >= n) & (peaks < 2 * n)] - n
     else:
-        peaks, _ = find_peaks(z, prominence=MIN_PROMINENCE_M)
+        peaks, _ = find_peaks(z, prominence=MIN_PROMINENCE_M, wlen=window)
     sign = 1.0 if kind == "crest" else -1.0
     out = sorted(_refine(track, g, int(p), sign) for p in peaks)
     return [_feature(g, kind, s, f"{kind} {i + 1}") for i, s in enumerate(out)]
