@@ -85,6 +85,13 @@ def test_stadium_starts_at_its_speed_and_repeats_its_bytes(tmp_path):
         (("stadium", "--roller-height", "1.2"), "faces of"),
         (("stadium", "--radius", "x"), "invalid float value"),
         (("stadium", "--lap", "40", "--straight", "5"), "not allowed with argument"),
+        (("rollers", "--heights", "0.3,0.4", "--spacings", "3,3,3"), "2 values for 3 rollers"),
+        (("rollers", "--heights", "0.3,x"), "expected numbers separated by commas"),
+        (("rollers", "--heights", "1.4", "--spacings", "3"), "faces of"),
+        (("rollers", "--spacings", "1"), "--spacings 1: must be 1.5 to 15 m"),
+        (("rollers", "--count", "0"), "--count 0: must be 1 to 30"),
+        (("rollers", "--grade", "30"), "--grade 30: must be -20 to 20 %"),
+        (("rollers", "--count", "30", "--spacings", "1.5"), "at most 25 m"),
     ],
 )
 def test_bad_numbers_are_refused_in_one_line(tmp_path, capsys, args, says):
@@ -93,6 +100,25 @@ def test_bad_numbers_are_refused_in_one_line(tmp_path, capsys, args, says):
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and says in err
     assert not out.exists()
+
+
+@pytest.mark.slow  # a closed-form track's first use derives and compiles its jet
+def test_rollers_crests_and_heights_as_asked(tmp_path):
+    out = _new(tmp_path, "rollers", "--heights", "0.3,0.35,0.4", "--spacings", "3,3.5,4",
+               "--lead", "2")  # fmt: skip
+    track = tracks.load(str(out))
+    assert track.extent == pytest.approx(2 * 2 + 3 + 3.5 + 4, rel=1e-12)  # horizontal length
+    geometry = measure(track)
+    w = track.parameters["w"]  # the smoothing's reach from a trough: w exp(-D / (2 w))
+    off = w * math.exp(-3 / (2 * w))
+    assert [r.crest.s for r in geometry.rollers] == pytest.approx([3.5, 6.75, 10.5], abs=off)
+    assert [r.height_m for r in geometry.rollers] == pytest.approx([0.3, 0.35, 0.4], rel=1e-6)
+    assert geometry.length_m > track.extent  # along the line, over the rollers
+    graded = tracks.load(str(out), params={"grade": -0.05})
+    z = graded.jet([0.0, graded.extent], 1)[:, 2]
+    assert z[1] - z[0] == pytest.approx(-0.05 * graded.extent, rel=1e-9)
+    x0 = graded.resolve_x0(graded.defaults_raw()["x0"], (0.3, 0.6))
+    assert x0[1] * float(line_speed(track, 0.0)) == pytest.approx(5.5, rel=1e-9)
 
 
 @pytest.mark.slow

@@ -9,7 +9,7 @@ same answer a builder would get with a tape, a level and an inclinometer:
   :data:`PROMINENCE_WINDOW_M`), so survey noise and the lowest point of a flat run are not
   rollers or troughs; each is placed where z' = 0 exactly.
   A roller's height is its crest above the mean of the lowest points either side (to the next
-  crest, or to the end of an open track). A line that climbs a berm's wall (the paper's torus)
+  crest; towards the end of an open track only if a trough lies there, as a run-out is none). A line that climbs a berm's wall (the paper's torus)
   has its crest there: it is listed as a roller, its height the climb.
 - **A berm** is a stretch whose plan-view curvature exceeds ``1 /`` :data:`BERM_MAX_RADIUS_M`
   and that turns by at least :data:`BERM_MIN_TURN_DEG`. The curvature is the heading change
@@ -159,7 +159,7 @@ def measure(track: Track) -> Geometry:
         float(g.arc.lap_m if track.closed else g.arc.m[-1]),
         (low, high),
         float(slope.max()),
-        tuple(_rollers(track, g, crests)) if crests else (),
+        tuple(_rollers(track, g, crests, troughs)) if crests else (),
         tuple(troughs),
         tuple(_berms(track, g)),
     )
@@ -205,23 +205,33 @@ def _height(track: Track, s: float) -> float:
     return float(track.jet(np.array([s]), 0)[0, layout.jet_c(0, 2)])
 
 
-def _rollers(track: Track, g: _Grid, crests: list[Feature]) -> list[Roller]:
+def _rollers(track: Track, g: _Grid, crests: list[Feature], troughs: list[Feature]) -> list[Roller]:
     """Each crest with its height above the mean of the lowest points to the neighbouring
-    crests (or to the ends of an open track)."""
+    crests; on an open track, the side towards an end counts only if a trough lies there (a
+    run-out downhill is no trough)."""
     z = g.column(0, 2)
     n = z.shape[0]
-    marks = [round(c.m / (g.m[1] - g.m[0])) % n for c in crests]
-    edges = [marks[-1] - n, *marks, marks[0] + n] if track.closed else [0, *marks, n - 1]
+    step = g.m[1] - g.m[0]
+    marks = [round(c.m / step) % n for c in crests]
+    if track.closed:
+        edges: list[int | None] = [marks[-1] - n, *marks, marks[0] + n]
+    else:
+        before = [round(t.m / step) for t in troughs if t.m < crests[0].m]
+        after = [round(t.m / step) for t in troughs if t.m > crests[-1].m]
+        edges = [before[0] if before else None, *marks, after[-1] if after else None]
 
-    def lowest(a: int, b: int) -> float:
+    def lowest(a: int | None, b: int | None) -> list[float]:
+        if a is None or b is None:
+            return []
         span = np.arange(a, b + 1) % n
-        return _height(track, _refine(track, g, int(span[np.argmin(z[span])]), -1.0))
+        return [_height(track, _refine(track, g, int(span[np.argmin(z[span])]), -1.0))]
 
-    return [
-        Roller(c, _height(track, c.s) - (lowest(edges[k], edges[k + 1])
-                                          + lowest(edges[k + 1], edges[k + 2])) / 2)
-        for k, c in enumerate(crests)
-    ]  # fmt: skip
+    out = []
+    for k, c in enumerate(crests):
+        sides = lowest(edges[k], edges[k + 1]) + lowest(edges[k + 1], edges[k + 2])
+        base = float(np.mean(sides)) if sides else float(z.min())
+        out.append(Roller(c, _height(track, c.s) - base))
+    return out
 
 
 def _heading(track: Track, g: _Grid) -> tuple[FloatArray, FloatArray, FloatArray]:

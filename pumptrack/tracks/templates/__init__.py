@@ -10,6 +10,6 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from pumptrack.tracks.templates import stadium
+from pumptrack.tracks.templates import rollers, stadium
 
-TEMPLATES: dict[str, ModuleType] = {m.NAME: m for m in (stadium,)}
+TEMPLATES: dict[str, ModuleType] = {m.NAME: m for m in (stadium, rollers)}
