@@ -7,10 +7,10 @@ same answer a builder would get with a tape, a level and an inclinometer:
 - **Crests and troughs** are the local maxima and minima of the height z along the line that
   stand out by at least :data:`MIN_PROMINENCE_M` (scipy's topographic prominence, within
   :data:`PROMINENCE_WINDOW_M`), so survey noise and the lowest point of a flat run are not
-  rollers or troughs; each is placed where z' = 0 exactly.
-  A roller's height is its crest above the mean of the lowest points either side (to the next
-  crest; towards the end of an open track only if a trough lies there, as a run-out is none). A line that climbs a berm's wall (the paper's torus)
-  has its crest there: it is listed as a roller, its height the climb.
+  rollers or troughs; each is placed where z' = 0 exactly. A roller's height is its crest
+  above the mean of the lowest points either side (to the next crest; towards the end of an
+  open track only if a trough lies there, as a run-out is none). A line that climbs a berm's
+  wall (the paper's torus) has its crest there: it is listed as a roller, its height the climb.
 - **A berm** is a stretch whose plan-view curvature exceeds ``1 /`` :data:`BERM_MAX_RADIUS_M`
   and that turns by at least :data:`BERM_MIN_TURN_DEG`. The curvature is the heading change
   over :data:`CURVATURE_WINDOW_M` of plan-view line, divided by that length: a ripple shorter
