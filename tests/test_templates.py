@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from pumptrack import tracks
-from pumptrack.tracks.__main__ import main
+from pumptrack.tracks.__main__ import main, show
 from pumptrack.tracks.arclength import line_speed
 from pumptrack.tracks.features import measure
 
@@ -66,9 +66,13 @@ def test_stadium_measures_as_asked(tmp_path, args):
 
 @pytest.mark.slow
 def test_stadium_starts_at_its_speed_and_repeats_its_bytes(tmp_path):
-    track = tracks.load(str(_new(tmp_path / "a", "stadium", "--speed", "6")))
+    out = _new(tmp_path / "a", "stadium", "--speed", "6")
+    track = tracks.load(str(out))
     x0 = track.resolve_x0(track.defaults_raw()["x0"], (0.3, 0.6))
     assert x0[1] * float(line_speed(track, 0.0)) == pytest.approx(6.0, rel=1e-3)
+    said = show(str(out))  # the builder's numbers, measured
+    assert said.count("radius 3.50 m tightest, 3.50 m at the apex; bank 45.0 degrees") == 2
+    assert "at 6.00 m/s" in said and "path length over one lap: 45.000 m" in said
     _new(tmp_path / "b", "stadium", "--speed", "6")
     for name in ("t.toml", "t.csv"):
         assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()

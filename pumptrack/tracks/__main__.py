@@ -3,9 +3,11 @@ tracks, one described, or a new track file written from a builder's numbers
 (:mod:`pumptrack.tracks.templates`).
 
 ``show`` loads the track (checks its geometry, builds its jet on first use) and prints its keys,
-parameters with units, defaults, the model a solve on it uses unless told (realistic or ideal,
-with the surface and the rider's limits) and measured facts: lap or length in s, path length
-[m], height range [m]. Exit status 2 on a bad name or file, with one line saying why.
+its geometry measured by :mod:`pumptrack.tracks.features` (length along the line, height range,
+steepest slope, each berm's radius, bank and turn, each roller's crest and height, the crest
+spacings, in m and degrees), parameters with units, defaults with the start speed [m/s] and the
+horizon, and the model a solve on it uses unless told (realistic or ideal, with the surface and
+the rider's limits). Exit status 2 on a bad name or file, with one line saying why.
 """
 
 from __future__ import annotations
@@ -15,22 +17,55 @@ import sys
 from pathlib import Path
 from typing import NoReturn
 
-from pumptrack import layout, loss_presets, riders, tracks
-from pumptrack.tracks.arclength import arc_length
+from pumptrack import loss_presets, riders, tracks
+from pumptrack.tracks import features
+from pumptrack.tracks.arclength import arc_length, line_speed
 from pumptrack.tracks.spec import MODELS
 from pumptrack.tracks.templates import TEMPLATES
 from pumptrack.tracks.templates.checks import TemplateError
 
 
 def _facts(track: tracks.Track) -> list[str]:
-    """Path length and height range measured on the jet over one lap or the length."""
-    arc = arc_length(track)
-    length = float(arc.m[-1])
-    z = track.jet(arc.s, 0)[:, layout.jet_c(0, 2)]
-    return [
-        f"path length over {'one lap' if track.closed else 'the length'}: {length:.3f} m",
-        f"height: {z.min():.3f} to {z.max():.3f} m",
+    """The geometry measured on the track (pumptrack.tracks.features), in a builder's terms."""
+    g = features.measure(track)
+    low, high = g.height_range_m
+    lines = [
+        f"path length over {'one lap' if track.closed else 'the length'}: {g.length_m:.3f} m",
+        f"height: {low:.3f} to {high:.3f} m, steepest slope {g.steepest_slope_deg:.1f} degrees",
     ]
+    for b in g.berms:
+        lines += [
+            f"{b.apex.label} at {b.apex.m:.2f} m (entry {b.entry.m:.2f} m, exit {b.exit.m:.2f} "
+            f"m): turn {b.turn_deg:+.0f} degrees ({'left' if b.turn_deg > 0 else 'right'})",
+            f"  radius {b.radius_m:.2f} m tightest, {b.apex_radius_m:.2f} m at the apex; "
+            f"bank {b.bank_deg:.1f} degrees at the apex",
+        ]
+    if g.rollers:
+        lines.append(f"rollers: {len(g.rollers)}, crest at [m along the line]: height [m]")
+        lines += [f"  {r.crest.label} at {r.crest.m:.2f} m: {r.height_m:.3f} m" for r in g.rollers]
+        spacings = g.spacings_m()
+        if spacings:
+            lines.append("crest spacings: " + ", ".join(f"{d:.2f}" for d in spacings) + " m")
+    else:
+        lines.append(f"rollers: none (no crest {features.MIN_PROMINENCE_M:g} m above its troughs)")
+    return lines
+
+
+def _start(track: tracks.Track) -> list[str]:
+    """The [defaults]' start and horizon in a rider's terms: where, how fast along the line."""
+    declared = track.defaults_raw()
+    if "x0" not in declared:
+        return []
+    l_bounds = declared.get("l_bounds", riders.rider(riders.DEFAULT).l_bounds)
+    s0, ds0 = track.resolve_x0(declared["x0"], l_bounds)[:2]
+    speed = abs(ds0) * float(line_speed(track, s0))
+    where = float(arc_length(track, [s0]).metres(s0))
+    lines = [f"start: {track.coordinate} = {s0:g} ({where:.2f} m along the line) at "
+             f"{speed:.2f} m/s ({track.coordinate}' = {ds0:.4g})"]  # fmt: skip
+    if "T" in declared:
+        lines.append(f"horizon: T = {declared['T']:g} s ({speed * declared['T']:.1f} m at the "
+                     "start speed)")  # fmt: skip
+    return lines
 
 
 def _model(track: tracks.Track) -> list[str]:
@@ -73,6 +108,7 @@ def show(name: str) -> str:
     if spec.defaults:
         lines.append("defaults:")
         lines += [f"  {k} = {v}" for k, v in spec.defaults.items()]
+        lines += [f"  {line}" for line in _start(track)]
     return "\n".join([*lines, *_model(track)])
 
 
