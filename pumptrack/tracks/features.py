@@ -273,11 +273,12 @@ def _curvature(m: FloatArray, theta: FloatArray, plan: FloatArray) -> FloatArray
 
 def _turns(kappa: FloatArray, first: int, n: int) -> dict[tuple[int, int], tuple[int, int, int]]:
     """(lo, hi) grid index span -> (peak, lo, hi) of each run of curvature tighter than a berm's
-    starting in first..first + n, widened to where it falls below ENTRY_FRACTION of its peak."""
+    starting in first..first + n, widened to where it falls below ENTRY_FRACTION of its peak
+    (two runs that widen to the same span are one berm)."""
     tight = np.abs(kappa) >= 1 / BERM_MAX_RADIUS_M
     found: dict[tuple[int, int], tuple[int, int, int]] = {}
     for i in range(first, first + n):
-        if not tight[i] or (i > first and tight[i - 1]):
+        if not tight[i] or (i > 0 and tight[i - 1]):  # not a run's first point
             continue
         j = i
         while j + 1 < len(kappa) and tight[j + 1] and j + 1 < i + n:
