@@ -5,11 +5,12 @@ Everything is measured on the track's jet along the line (distances in metres fr
 same answer a builder would get with a tape, a level and an inclinometer:
 
 - **Crests and troughs** are the local maxima and minima of the height z along the line that
-  stand out by at least :data:`MIN_PROMINENCE_M` (scipy's topographic prominence), so survey
-  noise and the gentle rise of a berm are not rollers; each is placed where z' = 0 exactly.
-  A roller's height is its crest above the mean of the lowest points either side (to the next
-  crest, or to the end of an open track). A line that climbs a berm's wall (the paper's torus)
-  has its crest there: it is listed as a roller, its height the climb.
+  stand out by at least :data:`MIN_PROMINENCE_M` (scipy's topographic prominence, within
+  :data:`PROMINENCE_WINDOW_M`), so survey noise and the lowest point of a flat run are not
+  rollers or troughs; each is placed where z' = 0 exactly. A roller's height is its crest
+  above the mean of the lowest points either side (to the next crest; towards the end of an
+  open track only if a trough lies there, as a run-out is none). A line that climbs a berm's
+  wall (the paper's torus) has its crest there: it is listed as a roller, its height the climb.
 - **A berm** is a stretch whose plan-view curvature exceeds ``1 /`` :data:`BERM_MAX_RADIUS_M`
   and that turns by at least :data:`BERM_MIN_TURN_DEG`. The curvature is the heading change
   over :data:`CURVATURE_WINDOW_M` of plan-view line, divided by that length: a ripple shorter
@@ -41,6 +42,9 @@ from pumptrack.tracks.track import Track
 KINDS = ("crest", "trough", "berm entry", "apex", "berm exit")
 #: A crest or trough must stand out by this much [m]: more than survey noise, less than a roller.
 MIN_PROMINENCE_M = 0.03
+#: ... within this length of line centred on it [m]: a dip in a long flat run is no trough,
+#: a roller is shorter than this.
+PROMINENCE_WINDOW_M = 10.0
 #: A berm turns tighter than this radius [m] (a pump-track berm is 2-10 m; a sweeping bend
 #: of a straight is not one).
 BERM_MAX_RADIUS_M = 15.0
@@ -155,7 +159,7 @@ def measure(track: Track) -> Geometry:
         float(g.arc.lap_m if track.closed else g.arc.m[-1]),
         (low, high),
         float(slope.max()),
-        tuple(_rollers(track, g, crests)) if crests else (),
+        tuple(_rollers(track, g, crests, troughs)) if crests else (),
         tuple(troughs),
         tuple(_berms(track, g)),
     )
@@ -168,11 +172,12 @@ def _feature(g: _Grid, kind: str, s: float, label: str) -> Feature:
 def _extrema(track: Track, g: _Grid, z: FloatArray, kind: str) -> list[Feature]:
     """Prominent maxima of z (pass -z for minima), each refined to where z' = 0."""
     n = z.shape[0]
+    window = round(PROMINENCE_WINDOW_M / (g.m[1] - g.m[0]))
     if track.closed:  # three laps, so prominence sees around the start; keep the middle one
-        peaks, _ = find_peaks(np.tile(z, 3), prominence=MIN_PROMINENCE_M)
+        peaks, _ = find_peaks(np.tile(z, 3), prominence=MIN_PROMINENCE_M, wlen=window)
         peaks = peaks[(peaks >= n) & (peaks < 2 * n)] - n
     else:
-        peaks, _ = find_peaks(z, prominence=MIN_PROMINENCE_M)
+        peaks, _ = find_peaks(z, prominence=MIN_PROMINENCE_M, wlen=window)
     sign = 1.0 if kind == "crest" else -1.0
     out = sorted(_refine(track, g, int(p), sign) for p in peaks)
     return [_feature(g, kind, s, f"{kind} {i + 1}") for i, s in enumerate(out)]
@@ -200,23 +205,33 @@ def _height(track: Track, s: float) -> float:
     return float(track.jet(np.array([s]), 0)[0, layout.jet_c(0, 2)])
 
 
-def _rollers(track: Track, g: _Grid, crests: list[Feature]) -> list[Roller]:
+def _rollers(track: Track, g: _Grid, crests: list[Feature], troughs: list[Feature]) -> list[Roller]:
     """Each crest with its height above the mean of the lowest points to the neighbouring
-    crests (or to the ends of an open track)."""
+    crests; on an open track, the side towards an end counts only if a trough lies there (a
+    run-out downhill is no trough)."""
     z = g.column(0, 2)
     n = z.shape[0]
-    marks = [round(c.m / (g.m[1] - g.m[0])) % n for c in crests]
-    edges = [marks[-1] - n, *marks, marks[0] + n] if track.closed else [0, *marks, n - 1]
+    step = g.m[1] - g.m[0]
+    marks = [round(c.m / step) % n for c in crests]
+    if track.closed:
+        edges: list[int | None] = [marks[-1] - n, *marks, marks[0] + n]
+    else:
+        before = [round(t.m / step) for t in troughs if t.m < crests[0].m]
+        after = [round(t.m / step) for t in troughs if t.m > crests[-1].m]
+        edges = [before[0] if before else None, *marks, after[-1] if after else None]
 
-    def lowest(a: int, b: int) -> float:
+    def lowest(a: int | None, b: int | None) -> list[float]:
+        if a is None or b is None:
+            return []
         span = np.arange(a, b + 1) % n
-        return _height(track, _refine(track, g, int(span[np.argmin(z[span])]), -1.0))
+        return [_height(track, _refine(track, g, int(span[np.argmin(z[span])]), -1.0))]
 
-    return [
-        Roller(c, _height(track, c.s) - (lowest(edges[k], edges[k + 1])
-                                          + lowest(edges[k + 1], edges[k + 2])) / 2)
-        for k, c in enumerate(crests)
-    ]  # fmt: skip
+    out = []
+    for k, c in enumerate(crests):
+        sides = lowest(edges[k], edges[k + 1]) + lowest(edges[k + 1], edges[k + 2])
+        base = float(np.mean(sides)) if sides else float(z.min())
+        out.append(Roller(c, _height(track, c.s) - base))
+    return out
 
 
 def _heading(track: Track, g: _Grid) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -258,11 +273,12 @@ def _curvature(m: FloatArray, theta: FloatArray, plan: FloatArray) -> FloatArray
 
 def _turns(kappa: FloatArray, first: int, n: int) -> dict[tuple[int, int], tuple[int, int, int]]:
     """(lo, hi) grid index span -> (peak, lo, hi) of each run of curvature tighter than a berm's
-    starting in first..first + n, widened to where it falls below ENTRY_FRACTION of its peak."""
+    starting in first..first + n, widened to where it falls below ENTRY_FRACTION of its peak
+    (two runs that widen to the same span are one berm)."""
     tight = np.abs(kappa) >= 1 / BERM_MAX_RADIUS_M
     found: dict[tuple[int, int], tuple[int, int, int]] = {}
     for i in range(first, first + n):
-        if not tight[i] or (i > first and tight[i - 1]):
+        if not tight[i] or (i > 0 and tight[i - 1]):  # not a run's first point
             continue
         j = i
         while j + 1 < len(kappa) and tight[j + 1] and j + 1 < i + n:
