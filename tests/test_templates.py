@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from pumptrack import tracks
+from pumptrack.tracks import start
 from pumptrack.tracks.__main__ import main, show
 from pumptrack.tracks.arclength import line_speed
 from pumptrack.tracks.features import measure
@@ -68,7 +69,7 @@ def test_stadium_measures_as_asked(tmp_path, args):
 def test_stadium_starts_at_its_speed_and_repeats_its_bytes(tmp_path):
     out = _new(tmp_path / "a", "stadium", "--speed", "6")
     track = tracks.load(str(out))
-    x0 = track.resolve_x0(track.defaults_raw()["x0"], (0.3, 0.6))
+    x0 = start.initial_state(track, (0.3, 0.6))
     assert x0[1] * float(line_speed(track, 0.0)) == pytest.approx(6.0, rel=1e-3)
     said = show(str(out))  # the builder's numbers, measured
     assert said.count("radius 3.50 m tightest, 3.50 m at the apex; bank 45.0 degrees") == 2
@@ -121,7 +122,7 @@ def test_rollers_crests_and_heights_as_asked(tmp_path):
     graded = tracks.load(str(out), params={"grade": -0.05})
     z = graded.jet([0.0, graded.extent], 1)[:, 2]
     assert z[1] - z[0] == pytest.approx(-0.05 * graded.extent, rel=1e-9)
-    x0 = graded.resolve_x0(graded.defaults_raw()["x0"], (0.3, 0.6))
+    x0 = start.initial_state(graded, (0.3, 0.6))
     assert x0[1] * float(line_speed(track, 0.0)) == pytest.approx(5.5, rel=1e-9)
 
 

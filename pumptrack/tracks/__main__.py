@@ -18,8 +18,8 @@ from pathlib import Path
 from typing import NoReturn
 
 from pumptrack import loss_presets, riders, tracks
-from pumptrack.tracks import features
-from pumptrack.tracks.arclength import arc_length, line_speed
+from pumptrack.tracks import features, start
+from pumptrack.tracks.arclength import arc_length
 from pumptrack.tracks.spec import MODELS
 from pumptrack.tracks.templates import TEMPLATES
 from pumptrack.tracks.templates.checks import TemplateError
@@ -54,11 +54,12 @@ def _facts(track: tracks.Track) -> list[str]:
 def _start(track: tracks.Track) -> list[str]:
     """The [defaults]' start and horizon in a rider's terms: where, how fast along the line."""
     declared = track.defaults_raw()
-    if "x0" not in declared:
+    if "x0" not in declared and "v0" not in declared:
         return []
     l_bounds = declared.get("l_bounds", riders.rider(riders.DEFAULT).l_bounds)
-    s0, ds0 = track.resolve_x0(declared["x0"], l_bounds)[:2]
-    speed = abs(ds0) * float(line_speed(track, s0))
+    state = start.initial_state(track, l_bounds)
+    s0, ds0 = state[:2]
+    speed = abs(start.speed_along_line(track, state))
     where = float(arc_length(track, [s0]).metres(s0))
     lines = [f"start: {track.coordinate} = {s0:g} ({where:.2f} m along the line) at "
              f"{speed:.2f} m/s ({track.coordinate}' = {ds0:.4g})"]  # fmt: skip
