@@ -14,12 +14,13 @@ from matplotlib.figure import Figure
 from pumptrack import guide
 from pumptrack.arrays import FloatArray
 from pumptrack.figure_kit import BOUND, OPTIMUM, FigureData, frame, legend_below
+from pumptrack.guide_colours import FEATURE_COLOURS, PHASE_COLOURS
 
-PHASE_COLOURS = {"compress": "#2166ac", "extend": "#d6604d", "hold": "0.55"}
 #: How each feature kind is drawn: line style and colour.
 FEATURE_STYLE = {
-    "crest": ("-", "0.45"), "trough": (":", "0.45"), "berm entry": ("--", "#1b9e77"),
-    "apex": ("-", "#1b9e77"), "berm exit": ("-.", "#1b9e77"),
+    kind: (style, FEATURE_COLOURS[kind])
+    for kind, style in (("crest", "-"), ("trough", ":"), ("berm entry", "--"), ("apex", "-"),
+                        ("berm exit", "-."))
 }  # fmt: skip
 
 
