@@ -21,7 +21,19 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from pumptrack import derived, figure_kit, figures, ocp, parallel, passive, solve, tracks
+from pumptrack import (
+    derived,
+    figure_kit,
+    figures,
+    guide,
+    guide_colours,
+    layout,
+    ocp,
+    parallel,
+    passive,
+    solve,
+    tracks,
+)
 from pumptrack.evaluation import evaluate_solution
 from pumptrack.problem import OcpSettings
 from pumptrack.scenarios.registry import OUTPUT_SCENARIOS
@@ -96,6 +108,10 @@ def test_viewer_in_headless_chromium_plays_without_errors(solved: Path) -> None:
     assert len(colours) > 200  # shaded surface and the speed colour scale, not a flat fill
     rider = np.all(np.abs(plot - np.array([178, 24, 43])) < 30, axis=2)
     assert rider.sum() > 20  # the rider is drawn
+    extend = np.all(np.abs(plot - np.array([214, 96, 77])) < 20, axis=2)
+    assert extend.sum() > 20  # the rider's path in the colour of its phase
+    phase = re.search(r"phase: (\w+)", seen.shown_after)
+    assert phase is not None and phase.group(1) in guide.PHASES, seen.shown_after
 
 
 @pytest.mark.parametrize(
@@ -135,8 +151,46 @@ def test_every_track_gets_a_viewer_that_shows_its_run(tmp_path: Path, track: str
     binds[marked["power"]["binds"]] = True
     assert np.all(at_peak[binds] <= 1e-4 * peak + 1e-3)  # within AT_LIMIT of the peak
     assert np.all(binds[at_peak <= 1e-4 * peak - 1e-3])
+    # the phase at every grid point as the guide reads it, in the guide's colours
+    assert data["phase"] == list(guide.phases(traj["dl"]))
+    assert data["phaseColours"] == guide_colours.PHASE_COLOURS
+    assert {f["kind"] for f in data["features"]} <= set(data["featureColours"])
     if track == "rollers":  # realistic: the rider reaches the peak power, the ground never pulls
         assert binds.any() and not marked["ground"]["beyond"]
+
+
+@pytest.mark.parametrize("name, laps", [("rollers", 0.0), ("oval", 2.5)])
+def test_features_are_marked_on_the_line_where_the_run_passes_them(name: str, laps: float):
+    """A made-up run along the line (2.5 laps of the oval from s = 0.3, the rollers' straight
+    from 2 to 15): each measured feature is marked once per pass, on the drawn line itself (the
+    laps lifted), at its distance along the line; the phases are the guide's of l'."""
+    track = tracks.load(name)
+    n = 4001
+    lo, hi = (0.3, 0.3 + laps * track.extent) if track.closed else (2.0, 15.0)
+    s = np.linspace(lo, hi, n)
+    t = np.linspace(0.0, 4.0, n)
+    bike = track.jet(s, 1)[:, [layout.jet_c(0, i) for i in range(3)]]
+    rate = 0.2 * np.sin(7.0 * t)
+    zero = np.zeros(n)
+    sc = scene.compose(track, t, s, 0.3 + zero, rate, 5.0 + zero, 700.0 + zero, bike,
+                       bike + [0.0, 0.0, 0.3], np.zeros((n, 3)), zero, zero)  # fmt: skip
+    assert sc.phase == guide.phases(rate) and set(sc.phase) == set(guide.PHASES)
+    measured = tracks.features.measure(track).features()
+    shifts = [k * track.extent for k in range(-1, 4)] if track.closed else [0.0]
+    expected = sorted((f.label, f.s + d) for f in measured for d in shifts if lo <= f.s + d <= hi)
+    got = sorted((p.label, p.s) for p in sc.features)
+    assert [g[0] for g in got] == [e[0] for e in expected]
+    assert [g[1] for g in got] == pytest.approx([e[1] for e in expected], abs=1e-12)
+    assert len(sc.features) > len(measured) if track.closed else len(sc.features) > 5
+    arc = tracks.arclength.arc_length(track)
+    for p in sc.features:
+        drawn = [np.interp(p.s, s, sc.line[:, i]) for i in range(3)]
+        assert np.allclose(p.point, drawn, atol=2e-3), p  # on the lap's line as drawn
+        assert p.m == pytest.approx(float(arc.metres(p.s)), abs=1e-6)
+        assert p.lap == (int((p.s - lo) // track.extent) + 1 if track.closed else 0)
+    data = page.ride_data(sc, float(t[1]))
+    assert [f["at"] for f in data["features"]] == [pytest.approx(p.point, abs=6e-4)
+                                                   for p in sc.features]  # fmt: skip
 
 
 def test_flat_tracks_are_drawn_with_exaggerated_heights() -> None:

@@ -58,7 +58,8 @@ def write(
          "along": ground["along"], "lateral": ground["lateral"], "grip": ground["grip"],
          "power_link": at(tab.power_link), "force_link": at(tab.force_link),
          "rate_link": at(run.x[:, layout.FLIGHT_STATE.index("dl")])}  # fmt: skip
-    sc = compose(model.track, grid, at(run.x[:, 0]), at(run.x[:, l_col]), at(tab.speed),
+    sc = compose(model.track, grid, at(run.x[:, 0]), at(run.x[:, l_col]), q["rate_link"],
+                 at(tab.speed),
                  np.where(in_flight, 0.0, q["normal"]), at(tab.bike), at(tab.rider),
                  ground["force"],
                  q["power_link"], q["force_link"], model.backend,

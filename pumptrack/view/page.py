@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from pumptrack import native
-from pumptrack.view.scene import Scene
+from pumptrack.guide_colours import FEATURE_COLOURS, PHASE_COLOURS
+from pumptrack.view.scene import Passed, Scene
 
 #: The file every solve writes next to trajectory.csv.
 FILE = "ride.html"
@@ -66,6 +67,12 @@ def _rounded(values: np.ndarray, decimals: int) -> list:
     return np.round(np.asarray(values, dtype=float), decimals).tolist()
 
 
+def _passed(p: Passed) -> dict:
+    """A feature where the run passes it: kind, label, metres along the line, lap, c(s) [m]."""
+    return {"kind": p.kind, "label": p.label, "m": round(p.m, 2), "lap": p.lap,
+            "at": _rounded(np.array(p.point), 3)}  # fmt: skip
+
+
 def ride_data(sc: Scene, h: float) -> dict:
     """What the page's script reads: the scene as lists (positions in mm, forces in N)."""
     return {
@@ -81,6 +88,10 @@ def ride_data(sc: Scene, h: float) -> dict:
         "power": _rounded(sc.power, 0),
         "push": _rounded(sc.push, 0),
         "limits": list(sc.limits),
+        "phase": list(sc.phase),
+        "phaseColours": PHASE_COLOURS,
+        "features": [_passed(p) for p in sc.features],
+        "featureColours": FEATURE_COLOURS,
         "bike": _rounded(sc.bike.T, 3),
         "line": _rounded(sc.line.T, 3),
         "rider": _rounded(sc.rider.T, 3),

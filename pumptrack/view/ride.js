@@ -14,7 +14,7 @@ async function loadPlotly() {
 }
 
 const SYMBOLS = { phi: "φ" };
-const LINK = 3, BIKE = 4, RIDER = 5, FORCE = 6;  // indices of the moving traces
+const LINK = 2, BIKE = 3, RIDER = 4, FORCE = 5;  // indices of the moving traces
 
 function fixed(v, digits) {
   return v.toFixed(digits);
@@ -47,6 +47,42 @@ function limitTraces(D) {
   return traces;
 }
 
+// The rider's path in the colour of the link's phase (pumptrack.guide.phases): one trace per
+// phase, each through the points of its phase and the point after (null elsewhere breaks it).
+function phaseTraces(D) {
+  const [x, y, z] = D.rider;
+  return Object.entries(D.phaseColours).map(([phase, colour]) => {
+    const on = D.phase.map((p, k) => p === phase || (k > 0 && D.phase[k - 1] === phase));
+    const pick = (values) => values.map((v, k) => (on[k] ? v : null));
+    return {
+      type: "scatter3d", mode: "lines", name: `rider's path: ${phase}`, legendgroup: "phase",
+      x: pick(x), y: pick(y), z: pick(z), line: { width: 4, color: colour },
+      customdata: D.t, hovertemplate: `${phase}<br>t = %{customdata:.2f} s<extra></extra>`,
+    };
+  });
+}
+
+// The track's features (pumptrack.tracks.features) on the bike's line where the run passes
+// them: one trace per kind.
+const FEATURE_SYMBOLS = {
+  crest: "diamond", trough: "diamond-open", "berm entry": "square-open", apex: "square",
+  "berm exit": "cross",
+};
+function featureTraces(D) {
+  return Object.keys(D.featureColours).flatMap((kind) => {
+    const at = D.features.filter((f) => f.kind === kind);
+    if (!at.length) return [];
+    return [{
+      type: "scatter3d", mode: "markers", name: kind, legendgroup: "features",
+      x: at.map((f) => f.at[0]), y: at.map((f) => f.at[1]), z: at.map((f) => f.at[2]),
+      marker: { color: D.featureColours[kind], size: 6, symbol: FEATURE_SYMBOLS[kind] },
+      text: at.map((f) => `${f.label}<br>${f.m.toFixed(2)} m along the line` +
+                          (f.lap ? ` (lap ${f.lap})` : "")),
+      hovertemplate: "%{text}<extra></extra>",
+    }];
+  });
+}
+
 async function main() {
   const D = JSON.parse(document.getElementById("ride-data").textContent);
   const timings = { start: performance.now() };
@@ -77,14 +113,15 @@ async function main() {
       x: [[bx[k], rx[k]], [bx[k]], [rx[k]], f.x],
       y: [[by[k], ry[k]], [by[k]], [ry[k]], f.y],
       z: [[bz[k], rz[k]], [bz[k]], [rz[k]], f.z],
-      "line.color": ["#222", "#222", "#222", D.normal[k] < 0 ? "#d62728" : "#e6550d"],
+      "line.color": [D.phaseColours[D.phase[k]], "#222", "#222",
+                     D.normal[k] < 0 ? "#d62728" : "#e6550d"],
     };
   };
   const still = (k) => {
     const m = moving(k);
     return [
-      { x: m.x[0], y: m.y[0], z: m.z[0], mode: "lines", line: { color: "#222", width: 7 },
-        name: "link", hoverinfo: "skip" },
+      { x: m.x[0], y: m.y[0], z: m.z[0], mode: "lines", hoverinfo: "skip",
+        line: { color: m["line.color"][0], width: 7 }, name: "link (colour: its phase)" },
       { x: m.x[1], y: m.y[1], z: m.z[1], mode: "markers", name: "bike",
         marker: { color: "#222", size: 7, symbol: "square" }, hoverinfo: "skip" },
       { x: m.x[2], y: m.y[2], z: m.z[2], mode: "markers", name: "rider",
@@ -104,9 +141,9 @@ async function main() {
               colorbar: { title: { text: "bike's line:<br>speed [m/s]" }, len: 0.6,
                           thickness: 14 } },
       customdata: D.t, hovertemplate: "t = %{customdata:.2f} s<br>speed %{line.color:.2f} m/s" },
-    { type: "scatter3d", mode: "lines", x: rx, y: ry, z: rz, name: "rider's path",
-      line: { width: 2, color: "rgba(178,24,43,0.45)" }, hoverinfo: "skip" },
     ...still(0),
+    ...phaseTraces(D),
+    ...featureTraces(D),
     ...limitTraces(D),
   ];
   const [b0, b1, b2] = D.bounds;
@@ -144,7 +181,8 @@ async function main() {
       `t = ${fixed(D.t[k], 2)} s   ${symbol} = ${fixed(D.s[k], 3)} ${D.unit}   ` +
       `speed = ${fixed(D.speed[k], 2)} m/s   l = ${fixed(D.l[k], 3)} m   ` +
       `N = ${Math.round(D.normal[k])} N${D.normal[k] < 0 ? " (lift-off)" : ""}   ` +
-      `P_link = ${Math.round(D.power[k])} W   push = ${Math.round(D.push[k])} N`;
+      `P_link = ${Math.round(D.power[k])} W   push = ${Math.round(D.push[k])} N   ` +
+      `phase: ${D.phase[k]}`;
     return Plotly.restyle(plot, moving(k), [LINK, BIKE, RIDER, FORCE]);
   }
 

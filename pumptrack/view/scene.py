@@ -5,6 +5,10 @@ rider's positions, the ground's force on the bike as an arrow, and the readouts 
 l, N) at every grid point; ride.html and the MP4/GIF draw the same scene. Heights of flat
 tracks (0.3 m rollers on a 40 m oval) would be invisible at true scale, so the scene proposes a
 vertical exaggeration; the viewer can switch back to true scale.
+
+The scene also carries the pumping guide's two readings of a run (:mod:`pumptrack.guide`):
+the phase of the link at every grid point (compress, extend, hold) and the track's measured
+features (:mod:`pumptrack.tracks.features`) at each place the run passes them.
 """
 
 from __future__ import annotations
@@ -14,8 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pumptrack import derived, layout
+from pumptrack import derived, guide, layout
 from pumptrack.tracks import Track
+from pumptrack.tracks.arclength import arc_length
+from pumptrack.tracks.features import measure
 from pumptrack.trajectory import Trajectory, values_at
 
 #: Half width of the drawn track surface either side of the bike's line [m].
@@ -33,6 +39,18 @@ MIN_HEIGHT_FRACTION = 0.2
 LAP_LIFT = 0.06
 #: The arrow head: its length as a fraction of the arrow, and its half angle [rad].
 HEAD_FRACTION, HEAD_ANGLE = 0.25, 0.45
+
+
+@dataclass(frozen=True)
+class Passed:
+    """A track feature where the run passes it (on a closed track: once per lap it covers)."""
+
+    kind: str  #: one of pumptrack.tracks.features.KINDS
+    label: str  #: e.g. "crest 3"
+    s: float  #: the track coordinate of the pass (laps accumulate, as the run's s)
+    m: float  #: distance along the line from s = 0 over the laps [m]
+    lap: int  #: the lap of the run it is passed on, from 1 (0 on an open track)
+    point: tuple[float, float, float]  #: the bike's line c(s) there, lifted as the lap's line
 
 
 @dataclass(frozen=True)
@@ -60,6 +78,10 @@ class Scene:
     #: where the rider's and the ground's limits bind and are broken (pumptrack.rideable.marks:
     #: name, label, grid indices ``binds`` and ``beyond``); empty: not judged
     limits: tuple[dict, ...] = ()
+    #: the phase of the link at each grid point (:func:`pumptrack.guide.phases`)
+    phase: tuple[str, ...] = ()
+    #: the track's features where the run passes them, in the order of s
+    features: tuple[Passed, ...] = ()
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -83,6 +105,38 @@ def surface_span(track: Track, s: np.ndarray) -> np.ndarray:
     if track.closed:
         return np.linspace(float(s[0]), float(s[0]) + track.extent, RIBBON_ALONG)
     return np.linspace(float(s.min()), float(s.max()), RIBBON_ALONG)
+
+
+def _laps(track: Track, s: np.ndarray, start: float) -> np.ndarray:
+    """The whole laps from the run's start ``start`` to each s (0 on an open track)."""
+    return np.floor((s - start) / track.extent) if track.closed else np.zeros_like(s)
+
+
+def passes(track: Track, s: np.ndarray, backend: str = "native") -> tuple[Passed, ...]:
+    """The track's features between the run's lowest and highest s: on a closed track each
+    lap's copy the run covers, on an open track those within its span."""
+    lo, hi = float(s.min()), float(s.max())
+    closed = track.closed
+    period, lap_m = (track.extent, arc_length(track).lap_m) if closed else (0.0, 0.0)
+    found = []
+    for f in measure(track).features():
+        if closed:
+            laps = range(int(np.ceil((lo - f.s) / period)), int(np.floor((hi - f.s) / period)) + 1)
+        else:
+            laps = range(int(lo <= f.s <= hi))
+        found += [(f, f.s + k * period, f.m + k * lap_m) for k in laps]
+    if not found:
+        return ()
+    found.sort(key=lambda p: p[1])
+    at = np.array([p[1] for p in found])
+    lap = _laps(track, at, float(s[0]))
+    c = track.jet(at, 1, backend)[:, [layout.jet_c(0, i) for i in range(3)]]
+    c[:, 2] += LAP_LIFT * lap
+    return tuple(
+        Passed(f.kind, f.label, float(where), float(m), int(k) + 1 if closed else 0,
+               (float(p[0]), float(p[1]), float(p[2])))
+        for (f, where, m), k, p in zip(found, lap, c, strict=True)
+    )  # fmt: skip
 
 
 def geometry_size(points: np.ndarray) -> tuple[float, float]:
@@ -119,9 +173,10 @@ def build(
     (kinematics and contact): any run, solved or rolled out; ``limits``: where they bind
     (:func:`pumptrack.rideable.marks`)."""
     kin, contact = optimum.kin, optimum.contact
-    return compose(track, traj.t, traj.x[:, 0], traj.x[:, layout.STATE_L], kin.speed,
-                   contact.normal, kin.bike, kin.rider, contact.force, contact.power_link,
-                   contact.force_link, backend, limits)  # fmt: skip
+    return compose(track, traj.t, traj.x[:, 0], traj.x[:, layout.STATE_L],
+                   traj.x[:, layout.STATE.index("dl")], kin.speed, contact.normal, kin.bike,
+                   kin.rider, contact.force, contact.power_link, contact.force_link, backend,
+                   limits)  # fmt: skip
 
 
 def compose(
@@ -129,6 +184,7 @@ def compose(
     t: np.ndarray,
     s: np.ndarray,
     l: np.ndarray,  # noqa: E741 - the link length, as everywhere
+    rate: np.ndarray,
     speed: np.ndarray,
     normal: np.ndarray,
     bike: np.ndarray,
@@ -139,7 +195,8 @@ def compose(
     backend: str = "native",
     limits: Sequence[dict] = (),
 ) -> Scene:
-    """The scene of any run on a uniform time grid t: coordinate, link, speed, N, bike and
+    """The scene of any run on a uniform time grid t: coordinate, link, its rate l' [m/s]
+    (the phase), speed, N, bike and
     rider positions, the ground's force on the bike (n, 3), the link power and the push along
     the link at each point; ``limits``: where they bind (:func:`pumptrack.rideable.marks`)."""
     surface = ribbon(track, surface_span(track, s), backend)
@@ -154,7 +211,7 @@ def compose(
     everything = np.concatenate([points, arrow.reshape(-1, 3)])
     bounds = np.stack([everything.min(axis=0), everything.max(axis=0)], axis=1)
     unit = track.spec.units.get(track.coordinate, "-").split(":")[0].strip()
-    laps = np.floor((s - s[0]) / track.extent) if track.closed else np.zeros_like(s)
+    laps = _laps(track, s, float(s[0]))
     return Scene(
         track=track.name,
         coordinate=track.coordinate,
@@ -175,6 +232,8 @@ def compose(
         z_exaggeration=exaggeration,
         bounds=bounds,
         limits=tuple(limits),
+        phase=guide.phases(rate),
+        features=passes(track, s, backend),
     )
 
 
