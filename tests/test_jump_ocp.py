@@ -13,10 +13,12 @@ from pumptrack import (
     derived,
     dynamics,
     fatigue,
+    guide,
     hybrid_output,
     integrator,
     jump_search,
     jump_starts,
+    layout,
     loss_presets,
     ocp,
     simulate,
@@ -161,12 +163,24 @@ def test_command_line_writes_a_replayable_optimum(tmp_path, capsys) -> None:
     assert {"phases", "events", "T", "time_to_target", "sequences", "ground_only"} <= set(summary)
     assert summary["phases"][-1]["t1"] == pytest.approx(summary["T"], abs=1e-12)
     assert (out / "ride.html").stat().st_size > 100_000  # the viewer, plotly inlined
-    marked = {m["name"]: m for m in _ride_data(out / "ride.html")["limits"]}
+    data = _ride_data(out / "ride.html")
+    marked = {m["name"]: m for m in data["limits"]}
     assert list(marked) == ["ground", "grip", "power", "push", "pull"]
     peak = summary["link_power_max_W"]  # the ideal optimum, judged against the paper's rider
     assert peak > 1200.0 and marked["power"]["beyond"]  # is marked where it is beyond 1.2 kW
     header = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
     assert header[:2] == ["t", "phase"]
+    # the viewer's phases are the guide's of l' on its grid, flight included; the features the
+    # run passes are marked on the line c(s) (s: the point of the line below the bike)
+    rows = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1,
+                      usecols=(0, header.index("x"), header.index("dl")))  # fmt: skip
+    assert data["phase"] == list(guide.phases(np.interp(data["t"], rows[:, 0], rows[:, 2])))
+    track = tracks.load(bench.TRACK)
+    passed = [f for f in tracks.features.measure(track).features()
+              if rows[0, 1] <= f.s <= rows[-1, 1]]  # fmt: skip
+    assert [f["label"] for f in data["features"]] == [f.label for f in passed] != []
+    c = track.jet(np.array([f.s for f in passed]), 1)[:, [layout.jet_c(0, i) for i in range(3)]]
+    assert np.allclose([f["at"] for f in data["features"]], c, atol=6e-4)
     h = summary["replay"]["h"]
     again = tmp_path / "replay"
     assert simulate.main(["--scenario", "roller-benchmark", "--jumps", "--quiet",
