@@ -196,9 +196,9 @@ def compose(
     limits: Sequence[dict] = (),
 ) -> Scene:
     """The scene of any run on a uniform time grid t: coordinate, link, its rate l' [m/s]
-    (the phase), speed, N, bike and
-    rider positions, the ground's force on the bike (n, 3), the link power and the push along
-    the link at each point; ``limits``: where they bind (:func:`pumptrack.rideable.marks`)."""
+    (whose sign is the phase), speed, N, bike and rider positions, the ground's force on the
+    bike (n, 3), the link power and the push along the link at each point; ``limits``: where
+    they bind (:func:`pumptrack.rideable.marks`)."""
     surface = ribbon(track, surface_span(track, s), backend)
     points = np.concatenate([surface.reshape(3, -1).T, bike, rider])
     horizontal, height = geometry_size(points)
