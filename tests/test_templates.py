@@ -84,7 +84,7 @@ def test_stadium_starts_at_its_speed_and_repeats_its_bytes(tmp_path):
     [
         (("stadium", "--radius", "1"), "--radius 1: must be 2 to 30 m"),
         (("stadium", "--bank", "80"), "--bank 80: must be 0 to 70 degrees"),
-        (("stadium", "--lap", "20"), "--lap 20: the two berms alone"),
+        (("stadium", "--lap", "20"), "--lap 20: the 2 berms alone"),
         (("stadium", "--rollers", "5"), "--rollers 5 at --roller-spacing 3 need 15 m"),
         (("stadium", "--transition", "11"), "--transition 11: leaves a"),
         (("stadium", "--roller-height", "1.2"), "faces of"),
@@ -137,3 +137,26 @@ def test_a_generated_stadium_rides_through_the_native_path(tmp_path):
     )  # fmt: skip
     assert run.returncode == 0, run.stderr[-2000:]
     assert (tmp_path / "run" / "trajectory.csv").exists()
+
+
+@pytest.mark.slow  # two Fourier fits
+@pytest.mark.parametrize("berms", [3, 4])
+def test_a_loop_of_berms_measures_as_asked(tmp_path, berms):
+    """N berms each turning 360/N degrees at the asked radius and bank, the lap N times a
+    straight and a berm (arc and transitions), the rollers on every straight."""
+    args = ("loop", "--berms", str(berms), "--straight", "8", "--radius", "4", "--bank", "35",
+            "--rollers", "2", "--roller-height", "0.3", "--roller-spacing", "3")  # fmt: skip
+    geometry = measure(tracks.load(str(_new(tmp_path, *args))))
+    lap = berms * (8.0 + 2 * math.pi / berms * 4.0 + 2.0)
+    assert geometry.length_m == pytest.approx(lap, rel=REL)
+    assert [b.turn_deg for b in geometry.berms] == pytest.approx([360 / berms] * berms, rel=REL)
+    for berm in geometry.berms:
+        assert berm.radius_m == pytest.approx(4.0, rel=REL)
+        assert berm.bank_deg == pytest.approx(35.0, rel=REL)
+    assert [r.height_m for r in geometry.rollers] == pytest.approx([0.3] * 2 * berms, rel=REL)
+
+
+def test_a_loop_refuses_berms_out_of_range(tmp_path, capsys):
+    assert main(["new", "loop", "--berms", "7", "--out", str(tmp_path / "t.toml")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == "error: --berms 7: must be 2 to 6" and not (tmp_path / "t.toml").exists()

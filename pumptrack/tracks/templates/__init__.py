@@ -10,6 +10,6 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from pumptrack.tracks.templates import rollers, stadium
+from pumptrack.tracks.templates import loop, rollers, stadium
 
-TEMPLATES: dict[str, ModuleType] = {m.NAME: m for m in (stadium, rollers)}
+TEMPLATES: dict[str, ModuleType] = {m.NAME: m for m in (stadium, loop, rollers)}
