@@ -11,6 +11,7 @@
 #include "pumptrack_model.h"
 
 #define N_SERIES 9
+#define RESEED 16
 
 void pt_jet_fourier(int order, double s, const double *data, double *jet)
 {
@@ -24,10 +25,23 @@ void pt_jet_fourier(int order, double s, const double *data, double *jet)
     order &= PT_JET_WITH_NORMAL - 1;
     if (order < 1) order = 1;
     if (order > PT_JET_ORDER) order = PT_JET_ORDER;
-    for (int f = 0; f < N_SERIES; ++f) d[0][f] = coef[f * (2 * K + 1)];
+    /* the normal's series only when asked for */
+    const int series = with_normal ? N_SERIES : N_SERIES - 3;
+    /* cos(k w s), sin(k w s) by rotation from cos(w s), sin(w s), restarted from the library's
+     * cos and sin every RESEED harmonics: two trig calls per RESEED harmonics instead of two
+     * per harmonic, the rotation's rounding bounded by RESEED ulps */
+    const double c1 = cos(omega * s), s1 = sin(omega * s);
+    double ck = 1.0, sk = 0.0;
+    for (int f = 0; f < series; ++f) d[0][f] = coef[f * (2 * K + 1)];
     for (long k = 1; k <= K; ++k) {
-        const double kw = (double)k * omega, ck = cos(kw * s), sk = sin(kw * s);
-        for (int f = 0; f < N_SERIES; ++f) {
+        const double kw = (double)k * omega;
+        if (k % RESEED == 1) {
+            ck = cos(kw * s), sk = sin(kw * s);
+        } else {
+            const double c = ck * c1 - sk * s1;
+            sk = sk * c1 + ck * s1, ck = c;
+        }
+        for (int f = 0; f < series; ++f) {
             const double a = coef[f * (2 * K + 1) + k], b = coef[f * (2 * K + 1) + K + k];
             /* derivative j of a cos + b sin: cycles through (c, s) -> (-s, c) times kw */
             double re = a * ck + b * sk, im = b * ck - a * sk, scale = 1.0;
