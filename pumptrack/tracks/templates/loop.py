@@ -31,6 +31,8 @@ HELP = "N banked berms (each turning 360/N degrees) joined by straights with rol
 #: A club stadium's lap [m] (two berms), and the straights of a loop of more berms [m] when
 #: neither the lap nor the straight is given.
 STADIUM_LAP_M, STRAIGHT_M = 45.0, 9.5
+#: The number of berms in the file's words.
+WORDS = {2: "two", 3: "three", 4: "four", 5: "five", 6: "six"}
 #: The berms a loop may have (each must turn at least the 45 degrees a berm is measured by).
 BERMS = (2, 6)
 #: Distance along the line between the samples written [m].
@@ -154,7 +156,7 @@ def write(a: argparse.Namespace, out: Path) -> list[Path]:
               "roller_spacing": a.roller_spacing, "speed": a.speed}  # fmt: skip
     n = text.number
     lines = [
-        f"# A pump-track loop: {a.berms} banked {360 / a.berms:g}-degree berms "
+        f"# A pump-track loop: {WORDS[a.berms]} banked {360 / a.berms:g}-degree berms "
         "(counter-clockwise) joined by",
         "# straights with rollers. Written by",
         f"#   {text.command(a.kind, values)}",
@@ -172,7 +174,7 @@ def write(a: argparse.Namespace, out: Path) -> list[Path]:
         "the line)",
         f"# and fitted with {harmonics} harmonics; bank [rad] follows the curvature.",
         f'name = "{out.stem}"',
-        f'description = "{a.kind.capitalize()}: {a.berms} {a.radius:g} m berms banked '
+        f'description = "{a.kind.capitalize()}: {WORDS[a.berms]} {a.radius:g} m berms banked '
         f'{a.bank:g} deg, {a.rollers} x {a.roller_height:g} m rollers a straight, '
         f'{lap:.4g} m a lap"',
         'coordinate = "s"',
