@@ -2,7 +2,7 @@
 PYTHON ?= $(if $(wildcard .venv/bin/python),.venv/bin/python,python3)
 SOLVE = $(PYTHON) -m pumptrack.solve --out results
 
-.PHONY: help derive check-appendix test solve figures report docs docs-periodic docs-rider api bench lint clean
+.PHONY: help derive check-appendix test solve figures report docs docs-periodic docs-rider docs-club api bench lint clean
 
 help:
 	@echo "make derive          derive the model, check Appendix A, regenerate pumptrack/generated/ and the survey track"
@@ -14,6 +14,7 @@ help:
 	@echo "make docs            docs/results/ (the paper), docs/tracks/oval/ (and its periodic/), docs/jumps/ (and its optimum/): reports, summaries, PNGs; docs/viewer.png"
 	@echo "make docs-periodic   only docs/tracks/oval/periodic/ (a steady lap of the oval at 150 W)"
 	@echo "make docs-rider      only docs/rider/pumping_rollers.png (ideal against realistic on the rollers)"
+	@echo "make docs-club       only docs/tracks/club/ (the README's tour: a stadium from a builder's numbers, ridden realistically, its guide)"
 	@echo "make api             the API reference from the docstrings (Sphinx) into build/api/"
 	@echo "make bench           benchmarks (python -m bench, a repository tool like derive/) into bench/results.json and bench/results.md"
 	@echo "make lint            ruff, then mypy"
@@ -53,6 +54,7 @@ docs:
 	$(PYTHON) -m pumptrack.report docs/tracks/oval
 	$(MAKE) docs-periodic
 	$(MAKE) docs-rider
+	$(MAKE) docs-club
 	$(PYTHON) -m pumptrack.simulate --scenario roller-benchmark --jumps --quiet --out docs/jumps
 	rm -f docs/jumps/*.svg docs/jumps/trajectory.csv
 	$(PYTHON) -m pumptrack.solve --scenario roller-benchmark --jumps --quiet --out docs/jumps/optimum
@@ -63,6 +65,16 @@ docs-rider:
 	$(PYTHON) -m pumptrack.solve --quiet --no-figures --track rollers --objective min-time --ideal --out build/rider/ideal
 	$(PYTHON) -m pumptrack.solve --quiet --no-figures --track rollers --objective min-time --out build/rider/realistic
 	$(PYTHON) -m pumptrack.compare build/rider/ideal build/rider/realistic --out docs/rider/pumping_rollers.png
+
+# The README's tour: a club stadium from a builder's numbers, ridden by the realistic default
+# (docs/tracks/club/: the track file, its samples, the run's report, figures and guide); also
+# run alone.
+docs-club:
+	mkdir -p docs/tracks/club
+	$(PYTHON) -m pumptrack.tracks new stadium --lap 45 --radius 3.5 --bank 45 --rollers 3 --roller-height 0.35 --out docs/tracks/club/club.toml
+	$(PYTHON) -m pumptrack.solve --quiet --track docs/tracks/club/club.toml --out docs/tracks/club/run
+	rm -f docs/tracks/club/run/*.svg docs/tracks/club/run/trajectory.csv docs/tracks/club/run/warm_start.json docs/tracks/club/run/ride.html
+	$(PYTHON) -m pumptrack.report docs/tracks/club/run
 
 # A steady lap of the oval with asphalt losses at a mean positive link power of 150 W (README,
 # Periodic); also run alone.

@@ -165,18 +165,27 @@ def _marks(passes: list[tuple[Feature, float]], lo: float, hi: float) -> list[_M
 
 
 def _runs(m: FloatArray, l: FloatArray, phase: tuple[str, ...], a: int, b: int):
-    """The phases over the grid points a..b in order, as (phase, link change), holds and
-    changes under MIN_CHANGE_M left out."""
-    out: list[tuple[str, float]] = []
+    """The phases over the grid points a..b in order, as (phase, link change): holds left out,
+    changes under MIN_CHANGE_M left out, and the same phase either side of what was left out
+    joined."""
+    runs: list[tuple[str, float]] = []
     k = a
     while k < b:
         j = k
         while j + 1 < b and phase[j + 1] == phase[k]:
             j += 1
         change = float(l[min(j + 1, b)] - l[k])
-        if phase[k] != "hold" and abs(change) >= MIN_CHANGE_M:
-            out.append((phase[k], change))
+        if phase[k] != "hold":
+            if runs and runs[-1][0] == phase[k]:
+                runs[-1] = (phase[k], runs[-1][1] + change)
+            else:
+                runs.append((phase[k], change))
         k = j + 1
+    out: list[tuple[str, float]] = []
+    for p, c in runs:  # the small ones dropped, the ones they parted joined
+        if abs(c) < MIN_CHANGE_M:
+            continue
+        out[-1:] = [(p, out[-1][1] + c)] if out and out[-1][0] == p else [*out[-1:], (p, c)]
     return out
 
 

@@ -108,3 +108,17 @@ def test_the_papers_report_has_the_guide(solved: Path):
     assert len(rows) - sum(1 for line in rows if line.startswith("| from")) == len(
         summary["guide"]["stretches"]
     )
+
+
+def test_a_phase_broken_by_a_hold_or_a_twitch_is_one():
+    """compress, hold, compress reads as one compress; a 5 mm twitch inside an extend leaves
+    one extend, of the extending steps' change."""
+    l = np.array([0.50, 0.45, 0.40, 0.40, 0.40, 0.35, 0.36, 0.365, 0.37, 0.372, 0.45])
+    m = np.arange(l.size, dtype=float)
+    rate = np.diff(l, append=l[-1]) * 10  # per 0.1 s: the phase of each step
+    runs = guide._runs(m, l, guide.phases(rate), 0, 5)
+    assert runs == [("compress", pytest.approx(-0.15))]
+    twitch = np.array([0.30, 0.35, 0.40, 0.395, 0.45, 0.50])  # each extend's own change
+    assert guide._runs(m, twitch, guide.phases(np.diff(twitch, append=0.5) * 20), 0, 5) == [
+        ("extend", pytest.approx(0.10 + 0.105))
+    ]
