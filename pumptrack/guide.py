@@ -118,7 +118,7 @@ def habits(stretches: tuple[Stretch, ...]) -> dict[str, dict[str, int]]:
     left out."""
     counts: dict[str, Counter[str]] = {}
     for r in stretches:
-        if START not in (r.start, r.end) and END not in (r.start, r.end):
+        if not {START, END} & set(r.kinds.split(" -> ")):
             counts.setdefault(r.kinds, Counter())[r.main] += 1
     return {kinds: dict(sorted(c.items())) for kinds, c in counts.items()}
 

@@ -122,3 +122,12 @@ def test_a_phase_broken_by_a_hold_or_a_twitch_is_one():
     assert guide._runs(m, twitch, guide.phases(np.diff(twitch, append=0.5) * 20), 0, 5) == [
         ("extend", pytest.approx(0.10 + 0.105))
     ]
+
+
+def test_habits_leave_out_the_runs_ends_even_when_a_feature_is_at_the_start():
+    """The oval's start is its trough 1 and berm 1's apex (s = 0): the first stretch starts at
+    "start & trough 1 & berm 1 apex", and the habits still count only feature to feature."""
+    track = tracks.load("oval")
+    g = _run(track, -1.0, track.extent, n=6001)
+    assert g.stretches[0].start.startswith("start & ")
+    assert not any(guide.START in k or guide.END in k for k in g.as_dict()["habits"])
