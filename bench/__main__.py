@@ -1,7 +1,7 @@
 """``python -m bench``: the native path against CasADi's own evaluators, same problem.
 
-Ten benchmarks (issues 6, 9, 11, 12, 13 and 14 and the OCP limits), written to
-``OUT/results.json`` and ``OUT/results.md``:
+Eleven benchmarks (issues 6, 9, 11, 12, 13 and 14, the OCP limits and the track corpus),
+written to ``OUT/results.json`` and ``OUT/results.md``:
 
 1. the paper's OCP solve: native externals, CasADi SX/MX on CasADi's virtual machine, and the
    NLP compiled by CasADi's JIT; set-up, solve, the split between NLP evaluations and IPOPT;
@@ -21,7 +21,10 @@ Ten benchmarks (issues 6, 9, 11, 12, 13 and 14 and the OCP limits), written to
 9. the objectives and solvers: the paper's fixed-T problem and minimum lap time, the minimum
    time on the rollers and the oval, each with IPOPT and fatrop (``objectives_bench``);
 10. minimum time with jumps on the roller benchmark: the multi-phase NLP with a flight, and
-    over one ground phase, against pumptrack.ocp's ground-only min-time (``jumps_bench``).
+    over one ground phase, against pumptrack.ocp's ground-only min-time (``jumps_bench``);
+11. the track corpus (tests/data/corpus.py): every objective that applies on each of its
+    tracks, realistic and ideal, solved or answered (``corpus_bench``; hours in full:
+    ``--tracks K`` and ``--objectives a,b`` choose a part).
 
 The machines are shared and noisy, so every comparison runs in this one process (the pipeline
 from subprocesses it starts), alternating the contenders in a rotating order, repeated; the
@@ -29,7 +32,8 @@ tables give medians and min-max. ``--quick`` runs tiny sizes once (for the test)
 ``--only figures`` runs benchmark 7 alone (its table, target and notes stand alone) into
 ``OUT/figures.json`` and ``OUT/figures.md``, leaving results.json as it is; ``--only
 objectives`` runs benchmark 9 so, into ``OUT/objectives.json`` and ``OUT/objectives.md``, and
-``--only jumps`` benchmark 10 into ``OUT/jumps.json`` and ``OUT/jumps.md``.
+``--only jumps`` benchmark 10 into ``OUT/jumps.json`` and ``OUT/jumps.md``, ``--only corpus``
+benchmark 11 into ``OUT/corpus.json`` and ``OUT/corpus.md`` (with its table of runs).
 """
 
 from __future__ import annotations
@@ -40,6 +44,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from bench.corpus_bench import OBJECTIVES as CORPUS_OBJECTIVES
+from bench.corpus_bench import corpus_bench
 from bench.dynamics_speed import dynamics_bench
 from bench.figures_bench import figures_bench
 from bench.jumps_bench import jumps_bench
@@ -58,12 +64,13 @@ from bench.tracks_bench import tracks_bench
 
 #: The benchmarks by name, in the order of a full run; the ones --only can run alone.
 BENCHMARKS = ("ocp", "dynamics", "pipeline", "tracks", "limits", "figures", "sweep", "objectives",
-              "jumps")  # fmt: skip
-ALONE = ("figures", "objectives", "jumps")
+              "jumps", "corpus")  # fmt: skip
+ALONE = ("figures", "objectives", "jumps", "corpus")
 
 
-def run(plan: Plan, only: str | None = None) -> dict:
-    """All ten benchmarks (or ``only`` one), the targets and the notes."""
+def run(plan: Plan, only: str | None = None, corpus: dict | None = None) -> dict:
+    """All eleven benchmarks (or ``only`` one), the targets and the notes; ``corpus``: the
+    corpus benchmark's choice of tracks and objectives (:func:`corpus_bench`)."""
     results: dict = {
         "machine": machine(),
         "plan": {
@@ -96,6 +103,8 @@ def run(plan: Plan, only: str | None = None) -> dict:
             results["objectives"] = objectives_bench(plan)
         if "jumps" in wanted:
             results["jumps"] = jumps_bench(plan)
+        if "corpus" in wanted:
+            results["corpus"] = corpus_bench(plan, Path(tmp), **(corpus or {}))
     results["targets"] = targets(results)
     results["notes"] = notes(results)
     return results
@@ -110,10 +119,19 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--repeats", type=int, help="runs per contender (default: 7; --quick: 1)")
     p.add_argument("--out", type=Path, default=BENCH, help="output folder")
     p.add_argument("--only", choices=ALONE, help="run this benchmark alone")
+    p.add_argument("--tracks", type=int, help="corpus: only its first K tracks (default: all)")
+    p.add_argument("--objectives", help="corpus: only these objectives, comma-separated, of "
+                   + ", ".join(CORPUS_OBJECTIVES) + " (default: all)")  # fmt: skip
     args = p.parse_args(argv)
     if args.repeats is not None and args.repeats < 1:
         p.error("--repeats must be at least 1")
-    results = run(plan_for(args.quick, args.repeats), args.only)
+    if args.tracks is not None and args.tracks < 1:
+        p.error("--tracks must be at least 1")
+    objectives = tuple(args.objectives.split(",")) if args.objectives else None
+    if objectives and not set(objectives) <= CORPUS_OBJECTIVES.keys():
+        p.error(f"--objectives {args.objectives}: each one of {', '.join(CORPUS_OBJECTIVES)}")
+    corpus = {"tracks": args.tracks, "objectives": objectives}
+    results = run(plan_for(args.quick, args.repeats), args.only, corpus)
     args.out.mkdir(parents=True, exist_ok=True)
     stem = args.only or "results"
     (args.out / f"{stem}.json").write_text(json.dumps(results, indent=2) + "\n", encoding="utf-8")

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import statistics
+
+from bench.corpus_bench import DEFECT_TOL, PATH_TOL
 from bench.sweep_bench import WARM_AXES
 from bench.timing import Stat
 
@@ -294,6 +297,69 @@ def jumps_rows(r: dict) -> list[list[str]]:
     ]
 
 
+def _cell(run: dict | None) -> list[str]:
+    """Status, iterations, solve time of one run, as table cells."""
+    if run is None:
+        return ["-", "-", "-"]
+    status = run["verdict"] if run["verdict"] == "solved" else f"**{run['verdict']}**: {run['why']}"
+    iterations = "-" if run.get("iterations") is None else f"{run['iterations']}"
+    seconds = "-" if run.get("solve_seconds") is None else f"{run['solve_seconds']:.1f}"
+    return [status, iterations, seconds]
+
+
+def corpus_rows(r: dict) -> list[list[str]]:
+    """Rows of the benchmarks' table: per objective, the realistic runs' median solve time,
+    the median ratio to the ideal, and how many solved."""
+    c = r["corpus"]
+    out = []
+    for name, by in c["totals"].items():
+        if name == "all":
+            continue
+        mine = [x for x in c["rows"] if x["objective"] == name]
+        solve_s = [x["realistic"]["solve_seconds"] for x in mine
+                   if x["realistic"].get("solve_seconds") is not None]  # fmt: skip
+        ratios = [x["ratio"] for x in mine if x["ratio"] is not None]
+        t = by["realistic"]
+        ideal = f"; ideal {by['ideal']['solved']}/{by['ideal']['runs']}" if "ideal" in by else ""
+        out.append([
+            f"corpus: {name}, realistic, {len(mine)} of {c['of']} tracks",
+            f"{statistics.median(solve_s):.3g} s" if solve_s else "-",
+            f"{statistics.median(ratios):.3g}" if ratios else "-",
+            f"{t['solved']}/{t['runs']} solved ({t['solved_percent']:.0f} %), {t['answer']} "
+            f"answered, {t['flagged']} flagged{ideal}; ratio: realistic / ideal figure",
+        ])  # fmt: skip
+    return out
+
+
+def corpus_section(r: dict) -> list[str]:
+    """corpus.md's own section: the runs' table (objective x track) and the totals."""
+    c = r["corpus"]
+    scope = ("the whole corpus, every objective" if c["full"] else
+             f"a subset: the first {c['tracks']} of the {c['of']} tracks, objectives "
+             f"{', '.join(c['objectives'])}"
+             + (f", solve arguments {' '.join(c['extra_args'])}" if c["extra_args"] else ""))
+    rows = [[x["objective"], x["track"], *_cell(x["realistic"]), *_cell(x["ideal"])[:1],
+             "-" if x["ratio"] is None else f"{x['ratio']:.3f}"] for x in c["rows"]]  # fmt: skip
+    sums = [[name, model, f"{t['runs']}", f"{t['solved']}", f"{t['solved_percent']:.1f} %",
+             f"{t['answer']}", f"{t['flagged']}"]
+            for name, by in c["totals"].items() for model, t in by.items()]  # fmt: skip
+    return [
+        "## The track corpus",
+        "",
+        f"Runs of {scope} (tests/data/corpus.py; `python -m bench --only corpus`). Solved: "
+        f"exit 0, converged, defects <= {DEFECT_TOL:g}, path constraints held to {PATH_TOL:g} "
+        "and (realistic) rideable; answer: exit 1 or 3 with the solver's status in "
+        "summary.json; flagged: anything else. Time: the solver's seconds; ratio: the "
+        "realistic distance in T (distance) or T (the others) over the ideal's.",
+        "",
+        table(["objective", "track", "realistic", "iterations", "time [s]", "ideal",
+               "ratio"], rows),  # fmt: skip
+        "",
+        table(["objective", "model", "runs", "solved", "solved %", "answers", "flagged"], sums),
+        "",
+    ]
+
+
 #: Which rows each benchmark's section adds, in the table's order.
 SECTION_ROWS = (
     ("ocp", ocp_rows),
@@ -305,6 +371,7 @@ SECTION_ROWS = (
     ("sweep", sweep_rows),
     ("objectives", objective_rows),
     ("jumps", jumps_rows),
+    ("corpus", corpus_rows),
 )
 
 
@@ -341,5 +408,6 @@ def markdown(r: dict) -> str:
             "",
             *[f"- {n}" for n in r["notes"]],
             "",
+            *(corpus_section(r) if "corpus" in r else []),
         ]
     )

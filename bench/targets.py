@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from bench.corpus_bench import SOLVED_GOAL_PERCENT
 from bench.dynamics_speed import DYNAMICS_KERNEL
 from bench.objectives_bench import (
     PAPER_RATIO_LIMIT,
@@ -54,7 +55,21 @@ def targets(r: dict) -> list[dict]:
         rows += sweep_targets(r)
     if "objectives" in r:
         rows += objective_targets(r)
+    if "corpus" in r:
+        rows.append(corpus_target(r))
     return rows
+
+
+def corpus_target(r: dict) -> dict:
+    """The issue's bar on the corpus: the realistic runs solved, none flagged; measured on the
+    whole corpus only (a subset's share is said, not judged)."""
+    c = r["corpus"]
+    t = c["totals"]["all"]["realistic"]
+    measured = (f"{t['solved_percent']:.1f} % solved, {t['flagged']} flagged, of {t['runs']} "
+                f"runs" + ("" if c["full"] else f" (a subset: {c['tracks']} of {c['of']} tracks)"))
+    met = t["solved_percent"] >= SOLVED_GOAL_PERCENT and t["flagged"] == 0
+    return target(f"corpus: >= {SOLVED_GOAL_PERCENT:g} % of the realistic runs solved, the rest "
+                  "answered", measured, met if c["full"] else None)
 
 
 def figures_targets(r: dict) -> list[dict]:
