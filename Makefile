@@ -15,7 +15,7 @@ help:
 	@echo "make docs-periodic   only docs/tracks/oval/periodic/ (a steady lap of the oval at 150 W)"
 	@echo "make docs-rider      only docs/rider/pumping_rollers.png (ideal against realistic on the rollers)"
 	@echo "make api             the API reference from the docstrings (Sphinx) into build/api/"
-	@echo "make bench           benchmarks (python -m bench, a repository tool like derive/) into bench/results.json and bench/results.md"
+	@echo "make bench           benchmarks (python -m bench, a repository tool like derive/) into bench/results.json and bench/results.md, then the track corpus (hours) into bench/corpus.json and bench/corpus.md"
 	@echo "make lint            ruff, then mypy"
 
 derive:
@@ -78,6 +78,7 @@ api:
 
 bench:
 	$(PYTHON) -m bench
+	$(PYTHON) -m bench --only corpus
 
 lint:
 	$(PYTHON) -m ruff check .

@@ -1,7 +1,7 @@
 """``python -m bench``: the native path against CasADi's own evaluators, same problem.
 
-Eleven benchmarks (issues 6, 9, 11, 12, 13 and 14, the OCP limits and the track corpus),
-written to ``OUT/results.json`` and ``OUT/results.md``:
+Eleven benchmarks (issues 6, 9, 11, 12, 13 and 14, the OCP limits and the track corpus), the
+first ten written to ``OUT/results.json`` and ``OUT/results.md``:
 
 1. the paper's OCP solve: native externals, CasADi SX/MX on CasADi's virtual machine, and the
    NLP compiled by CasADi's JIT; set-up, solve, the split between NLP evaluations and IPOPT;
@@ -23,8 +23,9 @@ written to ``OUT/results.json`` and ``OUT/results.md``:
 10. minimum time with jumps on the roller benchmark: the multi-phase NLP with a flight, and
     over one ground phase, against pumptrack.ocp's ground-only min-time (``jumps_bench``);
 11. the track corpus (tests/data/corpus.py): every objective that applies on each of its
-    tracks, realistic and ideal, solved or answered (``corpus_bench``; hours in full:
-    ``--tracks K`` and ``--objectives a,b`` choose a part).
+    tracks, realistic and ideal, solved or answered (``corpus_bench``; hours in full, so only
+    with ``--only corpus``, which ``make bench`` runs after the others; ``--tracks K`` and
+    ``--objectives a,b`` choose a part).
 
 The machines are shared and noisy, so every comparison runs in this one process (the pipeline
 from subprocesses it starts), alternating the contenders in a rotating order, repeated; the
@@ -63,13 +64,14 @@ from bench.targets import targets
 from bench.tracks_bench import tracks_bench
 
 #: The benchmarks by name, in the order of a full run; the ones --only can run alone.
+#: The corpus (hours) runs only alone: ``make bench`` runs it after the others.
 BENCHMARKS = ("ocp", "dynamics", "pipeline", "tracks", "limits", "figures", "sweep", "objectives",
-              "jumps", "corpus")  # fmt: skip
+              "jumps")  # fmt: skip
 ALONE = ("figures", "objectives", "jumps", "corpus")
 
 
 def run(plan: Plan, only: str | None = None, corpus: dict | None = None) -> dict:
-    """All eleven benchmarks (or ``only`` one), the targets and the notes; ``corpus``: the
+    """The first ten benchmarks (or ``only`` one), the targets and the notes; ``corpus``: the
     corpus benchmark's choice of tracks and objectives (:func:`corpus_bench`)."""
     results: dict = {
         "machine": machine(),

@@ -102,8 +102,8 @@ def outcome(code: int | None, summary: dict | None, model: str) -> tuple[str, st
 def run_one(track: CorpusTrack, objective: str, model: str, out: Path,
             extra: tuple[str, ...] = ()) -> dict:  # fmt: skip
     """One solve in this process into ``out``: its verdict, the solver's account and figure."""
-    argv = ["--track", str(track.path), *OBJECTIVES[objective].args, *MODELS[model], *extra,
-            "--quiet", "--no-figures", "--out", str(out)]  # fmt: skip
+    args = [*OBJECTIVES[objective].args, *MODELS[model], *extra]
+    argv = ["--track", str(track.path), *args, "--quiet", "--no-figures", "--out", str(out)]
     said, err = io.StringIO(), io.StringIO()
     start = time.perf_counter()
     code: int | None
@@ -120,7 +120,7 @@ def run_one(track: CorpusTrack, objective: str, model: str, out: Path,
     summary = json.loads(path.read_text(encoding="utf-8")) if path.is_file() else None
     verdict, why = outcome(code, summary, model)
     entry: dict = {"track": track.name, "family": track.family, "objective": objective,
-                   "model": model, "argv": argv[:-1], "exit": code, "verdict": verdict,
+                   "model": model, "args": args, "exit": code, "verdict": verdict,
                    "why": why, "wall_seconds": wall,
                    "stderr": err.getvalue().strip().splitlines()[-1:]}  # fmt: skip
     if summary is not None:
