@@ -96,7 +96,7 @@ def test_stadium_starts_at_its_speed_and_repeats_its_bytes(tmp_path):
         (("rollers", "--spacings", "1"), "--spacings 1: must be 1.5 to 15 m"),
         (("rollers", "--count", "0"), "--count 0: must be 1 to 30"),
         (("rollers", "--grade", "30"), "--grade 30: must be -20 to 20 %"),
-        (("rollers", "--count", "30", "--spacings", "1.5"), "at most 25 m"),
+        (("rollers", "--count", "30", "--spacings", "1.5"), "at most 11.5 m"),
     ],
 )
 def test_bad_numbers_are_refused_in_one_line(tmp_path, capsys, args, says):

@@ -8,7 +8,8 @@ straights of the ``rollers`` template: level rollers, doubles (two big rollers) 
 downhills. Every number is drawn by a NumPy Generator seeded with :data:`SEED`, within the
 ranges below and clipped to what the templates accept (a roller's spacing at least what keeps
 its faces under the templates' 40 degrees), then rounded to a builder's precision, so the
-same seed writes the same bytes. ``python -m tests.data.corpus FOLDER`` writes it from the
+same seed writes the same bytes; a straight the template finds too long for its smoothing
+loses its last rollers. ``python -m tests.data.corpus FOLDER`` writes it from the
 command line.
 """
 
@@ -17,6 +18,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from pumptrack.tracks.templates import TEMPLATES, rollers, stadium
+from pumptrack.tracks.templates.checks import TemplateError
 
 #: The corpus' seed: the same seed, the same files.
 SEED = 20261222
@@ -153,6 +156,23 @@ def _write(template: str, parameters: dict[str, float | int | str], out: Path) -
     TEMPLATES[template].write(args, out)
 
 
+def _fitting(parameters: dict[str, float | int | str]) -> dict[str, float | int | str]:
+    """A straight's rollers, the last ones dropped until the template takes the straight's
+    length (at most rollers.MAX_LENGTH_PER_WIDTH smoothing widths; the template's own check,
+    on a scratch file)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        while True:
+            try:
+                _write(rollers.NAME, parameters, Path(tmp) / "fit.toml")
+                return parameters
+            except TemplateError:
+                heights, spacings = (str(parameters[k]).split(",") for k in ("heights", "spacings"))
+                if len(heights) <= 2:  # no straight this short is refused: a drawing's bug
+                    raise
+                parameters = {**parameters, "heights": ",".join(heights[:-1]),
+                              "spacings": ",".join(spacings[:-1])}  # fmt: skip
+
+
 def corpus(folder: Path, seed: int = SEED) -> list[CorpusTrack]:
     """The corpus' tracks (names, paths in ``folder``, drawn parameters), without writing."""
     rng = np.random.default_rng(seed)
@@ -160,8 +180,10 @@ def corpus(folder: Path, seed: int = SEED) -> list[CorpusTrack]:
     for family, f in FAMILIES.items():
         for i in range(f.count):
             name = f"{family}-{i + 1:02d}"
+            drawn = f.draw(rng)
+            drawn = _fitting(drawn) if f.template == rollers.NAME else drawn
             out.append(CorpusTrack(name, folder / f"{name}.toml", family, f.template, f.closed,
-                                   not f.closed, f.draw(rng)))  # fmt: skip
+                                   not f.closed, drawn))  # fmt: skip
     return out
 
 

@@ -22,8 +22,10 @@ NAME = "rollers"
 HELP = "a straight of rollers, heights and lengths each its own (a closed form, open track)"
 #: The smoothing width at the troughs: the shortest roller over this, at most 0.1 m.
 SMOOTHING_PARTS = 30
-#: exp((x - b) / w) must stay finite (< e^709) over the straight: its length / w at most this.
-MAX_LENGTH_PER_WIDTH = 500
+#: exp((x - b) / w) enters the jet's surface normal cubed, which must stay finite (< e^709)
+#: over the straight: its length / w at most this (709 / 3 rounded down; at 500 a 26.6 m
+#: straight of rollers 2.63 m and longer was written but did not load, its normal inf).
+MAX_LENGTH_PER_WIDTH = 230
 MAX_ROLLERS = 30
 #: The steepest roller face allowed [degrees] (as the stadium's).
 MAX_ROLLER_SLOPE_DEG = 40.0
