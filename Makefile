@@ -16,7 +16,7 @@ help:
 	@echo "make docs-rider      only docs/rider/pumping_rollers.png (ideal against realistic on the rollers)"
 	@echo "make docs-club       only docs/tracks/club/ (the README's tour: a stadium from a builder's numbers, ridden realistically, its guide)"
 	@echo "make api             the API reference from the docstrings (Sphinx) into build/api/"
-	@echo "make bench           benchmarks (python -m bench, a repository tool like derive/) into bench/results.json and bench/results.md"
+	@echo "make bench           benchmarks (python -m bench, a repository tool like derive/) into bench/results.json and bench/results.md, then the track corpus (hours) into bench/corpus.json and bench/corpus.md"
 	@echo "make lint            ruff, then mypy"
 
 derive:
@@ -90,6 +90,7 @@ api:
 
 bench:
 	$(PYTHON) -m bench
+	$(PYTHON) -m bench --only corpus
 
 lint:
 	$(PYTHON) -m ruff check .
