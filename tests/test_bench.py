@@ -25,9 +25,13 @@ from bench.plan import OTHER_TRACKS, plan_for
 from bench.previous import PREVIOUS_RUN
 from bench.targets import targets
 from bench.tracks_bench import USER_TRACK_NAME, user_track_file
-from pumptrack import native
+from pumptrack import figures, native, tracks
+from pumptrack.scenarios.registry import for_track
 from pumptrack.sources import BUILTIN_TRACKS
 from pumptrack.tracks import spec_of
+
+#: The figures a solve of the paper's problem draws (the generic ones and the paper's own).
+PAPER_FIGURES = len(figures.figures_for(for_track(tracks.load("paper"))))
 
 REPO = Path(__file__).resolve().parents[1]
 SECTIONS = (
@@ -94,7 +98,7 @@ def test_sections_and_contenders(results: dict) -> None:
     assert set(SECTIONS) <= results.keys()
     figures = results["figures"]
     assert {"figures", "no_figures"} <= figures.keys() and figures["ratio"] > 0
-    assert len(figures["figures_written"]) == 7 and figures["ride_html_bytes"] > 1e6
+    assert len(figures["figures_written"]) == PAPER_FIGURES and figures["ride_html_bytes"] > 1e6
     assert set(OCP_CONTENDERS) <= results["ocp"]["contenders"].keys()
     assert {"native", "numpy", "casadi_map"} <= results["dynamics"]["contenders"].keys()
     assert {"rhs", "rhs_jac"} <= results["floor"].keys()
@@ -207,7 +211,8 @@ def test_the_figures_benchmark_stands_alone(results: dict) -> None:
     alone["targets"], alone["notes"] = rows, notes(alone)
     assert len(alone["notes"]) == 1 and "--no-figures" in alone["notes"][0]
     text = markdown(alone)
-    assert "all 7 figures (PNG)" in text and "ride.html" in text and "OCP N=" not in text
+    assert f"all {PAPER_FIGURES} figures (PNG)" in text and "ride.html" in text
+    assert "OCP N=" not in text
 
 
 @pytest.mark.slow

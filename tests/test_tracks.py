@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -15,6 +16,7 @@ from pumptrack.params import Params
 from pumptrack.problem import OcpSettings
 from pumptrack.rollout import simulate
 from pumptrack.sources import BUILTIN_TRACKS, REPO
+from pumptrack.tracks import fourier
 
 CLOSED_FORM = ("paper", "rollers", "oval")
 L_BOUNDS = (0.278028432325324, 0.595589962783839)
@@ -343,3 +345,11 @@ def test_a_solve_on_a_built_in_track_does_not_import_sympy(tmp_path: Path) -> No
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_the_native_fourier_jet_takes_the_harmonics_as_the_python_one() -> None:
+    """csrc/fourier.c rotates cos and sin on as pumptrack.tracks.fourier does, reseeding at the
+    same harmonics, so the two backends compute the same numbers."""
+    text = (Path(fourier.__file__).parents[1] / "csrc" / "fourier.c").read_text()
+    match = re.search(r"^#define RESEED (\d+)$", text, re.M)
+    assert match is not None and int(match.group(1)) == fourier.RESEED

@@ -35,7 +35,7 @@ void pt_jet_fourier(int order, double s, const double *data, double *jet)
     for (int f = 0; f < series; ++f) d[0][f] = coef[f * (2 * K + 1)];
     for (long k = 1; k <= K; ++k) {
         const double kw = (double)k * omega;
-        if (k % RESEED == 1) {
+        if ((k - 1) % RESEED == 0) {
             ck = cos(kw * s), sk = sin(kw * s);
         } else {
             const double c = ck * c1 - sk * s1;

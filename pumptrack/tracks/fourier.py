@@ -33,6 +33,10 @@ MIN_ROWS = 8
 #: Default number of harmonics: interpolation of the samples, at most this many.
 DEFAULT_MAX_HARMONICS = 64
 N_SERIES = 9
+#: cos(k w s) and sin(k w s) are rotated on from harmonic k - 1 and taken afresh from cos and
+#: sin every RESEED harmonics: two trig calls per RESEED harmonics, the rotation's rounding
+#: bounded by RESEED ulps; csrc/fourier.c's ``#define RESEED`` is the same (a test reads it).
+RESEED = 16
 
 
 def read_samples(path: Path, where: str) -> dict[str, FloatArray]:
@@ -117,9 +121,14 @@ def jet(order: int, s, data, ns) -> list:
         [coef[f][0] if j == 0 else 0.0 for f in range(N_SERIES)]
         for j in range(layout.JET_ORDER + 1)
     ]
+    c1, s1 = ns.cos(omega * s), ns.sin(omega * s)
+    ck, sk = 1.0, 0.0
     for k in range(1, k_max + 1):
         kw = k * omega
-        ck, sk = ns.cos(kw * s), ns.sin(kw * s)
+        if (k - 1) % RESEED == 0:  # the harmonics as csrc/fourier.c takes them (RESEED)
+            ck, sk = ns.cos(kw * s), ns.sin(kw * s)
+        else:
+            ck, sk = ck * c1 - sk * s1, sk * c1 + ck * s1
         for f in range(N_SERIES):
             a, b = float(coef[f][k]), float(coef[f][k_max + k])
             re, im, scale = a * ck + b * sk, b * ck - a * sk, 1.0
