@@ -123,17 +123,20 @@ def habits(stretches: tuple[Stretch, ...]) -> dict[str, dict[str, int]]:
     return {kinds: dict(sorted(c.items())) for kinds, c in counts.items()}
 
 
-def _passes(features: tuple[Feature, ...], arc: ArcLength, lo: float, hi: float):
-    """Each (feature, distance) the run passes strictly between lo and hi [m], in order."""
+def passes(
+    features: Sequence[Feature], arc: ArcLength, lo: float, hi: float
+) -> list[tuple[Feature, int]]:
+    """Each feature a run passes between lo and hi [m from s = 0] with the laps k it is on
+    from s = 0 (its place: ``f.s + k lap`` in s, ``f.m + k lap_m`` in metres; k = 0 on an
+    open track), in order along the line."""
     out = []
     for f in features:
         if arc.closed:
-            first = int(np.floor((lo - f.m) / arc.lap_m)) + 1
-            for k in range(first, int(np.ceil((hi - f.m) / arc.lap_m))):
-                out.append((f, f.m + k * arc.lap_m))
-        elif lo < f.m < hi:
-            out.append((f, f.m))
-    return sorted(out, key=lambda p: p[1])
+            first = int(np.ceil((lo - f.m) / arc.lap_m))
+            out += [(f, k) for k in range(first, int(np.floor((hi - f.m) / arc.lap_m)) + 1)]
+        elif lo <= f.m <= hi:
+            out.append((f, 0))
+    return sorted(out, key=lambda p: p[0].m + p[1] * (arc.lap_m if arc.closed else 0.0))
 
 
 @dataclass(frozen=True)
@@ -226,8 +229,10 @@ def guide(
     for kind, s in events:
         count[kind] += 1
         jumps.append(Feature(kind, s, float(arc.metres(s)), f"{kind} {count[kind]}"))
-    passes = _passes(features, arc, lo, hi) + [(f, f.m) for f in jumps if lo < f.m < hi]
-    marks = _marks(sorted(passes, key=lambda p: p[1]), lo, hi)
+    lap_m = arc.lap_m if arc.closed else 0.0
+    places = [(f, f.m + k * lap_m) for f, k in passes(features, arc, lo, hi)]
+    places = [(f, at) for f, at in places + [(f, f.m) for f in jumps] if lo < at < hi]
+    marks = _marks(sorted(places, key=lambda p: p[1]), lo, hi)
     stretches = []
     for start, end in zip(marks, marks[1:], strict=False):
         m0, m1 = start.m, end.m

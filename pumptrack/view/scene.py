@@ -115,19 +115,14 @@ def _laps(track: Track, s: np.ndarray, start: float) -> np.ndarray:
 def passes(track: Track, s: np.ndarray, backend: str = "native") -> tuple[Passed, ...]:
     """The track's features between the run's lowest and highest s: on a closed track each
     lap's copy the run covers, on an open track those within its span."""
-    lo, hi = float(s.min()), float(s.max())
     closed = track.closed
-    period, lap_m = (track.extent, arc_length(track).lap_m) if closed else (0.0, 0.0)
-    found = []
-    for f in measure(track).features():
-        if closed:
-            laps = range(int(np.ceil((lo - f.s) / period)), int(np.floor((hi - f.s) / period)) + 1)
-        else:
-            laps = range(int(lo <= f.s <= hi))
-        found += [(f, f.s + k * period, f.m + k * lap_m) for k in laps]
+    arc = arc_length(track, reach=s)
+    period, lap_m = (track.extent, arc.lap_m) if closed else (0.0, 0.0)
+    lo, hi = (float(m) for m in arc.metres(np.array([s.min(), s.max()])))
+    passed = guide.passes(measure(track).features(), arc, lo, hi)
+    found = [(f, f.s + k * period, f.m + k * lap_m) for f, k in passed]
     if not found:
         return ()
-    found.sort(key=lambda p: p[1])
     at = np.array([p[1] for p in found])
     lap = _laps(track, at, float(s[0]))
     c = track.jet(at, 1, backend)[:, [layout.jet_c(0, i) for i in range(3)]]
