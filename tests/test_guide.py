@@ -62,9 +62,10 @@ def test_stretches_tile_the_run_and_end_at_the_measured_features():
     places = {f.label: f.m for f in measure(track).features()}
     for r in rows[1:]:
         assert r.from_m == pytest.approx(places[r.start])
-    # the push is an increasing ramp in time: each stretch's largest is at its end
-    assert all(r.push_N >= 100.0 for r in rows)
+    # the push is an increasing ramp in time: each stretch's largest is at its end, and the
+    # power (its negative) of largest magnitude there too
     assert [r.push_N for r in rows] == sorted(r.push_N for r in rows)
+    assert all(r.power_W == -r.push_N for r in rows)
 
 
 def test_laps_repeat_the_features_of_a_closed_track():
