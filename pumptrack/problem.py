@@ -279,13 +279,10 @@ class OcpSettings:
 
     def _check_solver(self) -> None:
         solver = DEFAULT_SOLVER[self.objective] if self.solver is None else self.solver
-        if self.solver is None and self.grip is not None:
-            solver = "ipopt"  # fatrop's steps blow up on the grip limit (README, Solvers)
-        if self.w_prime is not None:
-            if solver == "fatrop" and self.solver is not None:
-                raise ValueError(
-                    "the W' balance is not in fatrop's stage order: --solver ipopt, or no W'"
-                )
+        if self.solver is None and (self.grip is not None or self.w_prime is not None):
+            # fatrop solves these too, in more iterations for no less time (measured, realistic
+            # min-time: rollers 217 against IPOPT's 116 iterations, 7.8 against 7.4 s; oval
+            # 271 against 161, 13.2 against 12.5 s; the same T to 2e-10 s)
             solver = "ipopt"
         if solver not in SOLVERS:
             raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")

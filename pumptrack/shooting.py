@@ -7,8 +7,9 @@ controls a_k (k < N, n_a per interval: periodic's power slacks) and its stage pa
 - IPOPT (``stagewise=False``): ``w = (x_0 .. x_N, u_0 .. u_{N-1}, a_0 .. a_{N-1}, p)`` with one
   p, the gaps ``x_{k+1} - F(x_k, u_k; p)``: the paper's NLP exactly as before when there is no
   p and no a.
-- fatrop (``stagewise=True``): ``w = (x_0, p_0, u_0, a_0, x_1, p_1, u_1, a_1, ..., x_N, p_N)``
-  and the gaps ``(x_{k+1} - F(x_k, u_k; p_k), p_{k+1} - c_k)`` per stage, ``c_k = p_k`` unless
+- fatrop (``stagewise=True``): ``w = (x_0, p_0, b_0, u_0, a_0, ..., x_N, p_N, b_N)`` with the
+  balances b (the rider's W' balance) and the gaps ``(x_{k+1} - F(x_k, u_k; p_k),
+  p_{k+1} - c_k, b_{k+1} - B(x_k, u_k, b_k))`` per stage, ``c_k = p_k`` unless
   the objective carries something else (periodic: the entry state copied on, the positive work
   summed up): fatrop's Riccati recursion allows couplings of consecutive stages only, so a
   parameter shared by all stages is carried along as a state with zero dynamics; its structure
@@ -54,8 +55,9 @@ class Stages:
     index_a: IntArray  #: (N, n_a) positions of the auxiliary controls
     index_p: IntArray  #: (N+1, n_p) positions of the parameters (all the same for IPOPT)
     p: ca.MX | None = None  #: IPOPT's one parameter vector (n_p,); None: fatrop's, per stage
-    #: balances: states of the NLP beside the model's, n_b x (N+1), whose gap rows a limit
-    #: writes (the rider's W' balance, pumptrack.fatigue); IPOPT's order only, after p
+    #: balances: states of the NLP beside the model's, n_b x (N+1), whose gap rows (kind DEFECT)
+    #: a limit writes (the rider's W' balance, pumptrack.fatigue); IPOPT's order: after p,
+    #: fatrop's: each stage's after its parameters
     B: ca.MX | None = None
     index_b: IntArray | None = None  #: (N+1, n_b) positions of the balances
 
@@ -73,6 +75,8 @@ class Stages:
         gap = self.X[:, 1:] - x_next
         if self.stagewise and self.n_p:
             gap = ca.vertcat(gap, self.P[:, 1:] - (self.P[:, :-1] if carried is None else carried))
+        if self.stagewise:  # a balance's gap rows first: the stage's dynamics, before its limits
+            path = sorted(path, key=lambda row: row[3:4] != (DEFECT,))
         per_row = [
             (np.zeros(gap.shape[0]), np.zeros(gap.shape[0]), np.full(gap.shape[0], DEFECT)),
             *((np.full(e.shape[0], lo), np.full(e.shape[0], hi),
@@ -163,12 +167,11 @@ def stages(
             B=B,
             index_b=size + np.arange(n_b * (n + 1)).reshape(n + 1, n_b),
         )
-    if n_b:
-        raise ValueError("balances are not in fatrop's stage order (IPOPT only)")
     if nx != NX:
         raise ValueError(f"fatrop's stage order holds the ground's {NX} states, not {nx}")
-    width = NX + n_p + 1 + n_a  # one stage: x_k, p_k, u_k, a_k
-    Z, last = ca.MX.sym("Z", width, n), ca.MX.sym("z_N", NX + n_p)
+    carried = NX + n_p + n_b  # what a stage hands to the next: x_k, p_k, b_k
+    width = carried + 1 + n_a  # one stage: x_k, p_k, b_k, u_k, a_k
+    Z, last = ca.MX.sym("Z", width, n), ca.MX.sym("z_N", carried)
     start = width * np.arange(n + 1)[:, None]
     return Stages(
         n=n,
@@ -177,11 +180,13 @@ def stages(
         stagewise=True,
         w=ca.vertcat(ca.vec(Z), last),
         X=ca.horzcat(Z[:NX, :], last[:NX]),
-        U=Z[NX + n_p, :],
-        A=Z[NX + n_p + 1 :, :],
-        P=ca.horzcat(Z[NX : NX + n_p, :], last[NX:]),
+        U=Z[carried, :],
+        A=Z[carried + 1 :, :],
+        P=ca.horzcat(Z[NX : NX + n_p, :], last[NX : NX + n_p]),
         index_x=start + np.arange(NX),
-        index_u=start[:-1, 0] + NX + n_p,
-        index_a=start[:-1] + NX + n_p + 1 + np.arange(n_a),
+        index_u=start[:-1, 0] + carried,
+        index_a=start[:-1] + carried + 1 + np.arange(n_a),
         index_p=start + NX + np.arange(n_p),
+        B=ca.horzcat(Z[NX + n_p : carried, :], last[NX + n_p :]),
+        index_b=start + NX + n_p + np.arange(n_b),
     )

@@ -342,9 +342,24 @@ def test_the_w_prime_balance_is_a_state_that_binds(free) -> None:
     assert np.abs(lam).max() > 1e-6
 
 
-def test_the_w_prime_balance_is_refused_where_it_is_not_posed() -> None:
-    with pytest.raises(ValueError, match="not in fatrop's stage order"):
-        OcpSettings(critical_power=300.0, w_prime=3000.0, solver="fatrop")
+def test_fatrop_holds_the_w_prime_balance_in_its_stage_order() -> None:
+    """fatrop's stages carry the balance after the parameters (pumptrack.shooting): on the
+    paper's problem with a W' that binds it reaches IPOPT's optimum; IPOPT stays the default."""
+    paper = riders.rider("paper")
+    base = {"rider": paper, "max_power": paper.peak_power, "critical_power": 300.0,
+            "w_prime": 250.0}  # fmt: skip
+    assert OcpSettings(**base).solver == "ipopt"
+    by_ipopt = ocp.solve(OcpSettings(**base))
+    by_fatrop = ocp.solve(OcpSettings(**base, solver="fatrop"))
+    assert by_fatrop.success and by_fatrop.settings.solver == "fatrop"
+    assert by_fatrop.fallback_from is None and by_fatrop.balance is not None
+    assert by_fatrop.objective == pytest.approx(by_ipopt.objective, rel=1e-8)
+    assert by_fatrop.x[-1, 0] == pytest.approx(by_ipopt.x[-1, 0], rel=1e-8)
+    assert by_fatrop.balance.min() == pytest.approx(0.0, abs=1e-6 * 250.0)  # it binds there too
+    assert by_fatrop.balance[0] == 250.0
+
+
+def test_the_w_prime_balance_needs_both_values() -> None:
     with pytest.raises(ValueError, match="needs both critical_power"):
         OcpSettings(w_prime=3000.0)
 
