@@ -4,9 +4,10 @@ cheaper problems (so above the transcription).
 - distance: the paper's, the u = 0 roll-out from x0 over N steps of h;
 - free time: the passive roll-out (u = 0) from x0 over N steps of T0 / N, T0 chosen so that it
   ends on the target: a point that satisfies every constraint (zero defects, the bounds, the
-  end) from which the interior-point method only has to improve T. Only when the passive bike
-  never gets there is it the continuation from the distance optimum over the settings' T, cut
-  where it reaches the target;
+  end) from which the interior-point method only has to improve T. When the passive bike
+  never gets there, a rider pumping by the coach's rule (:mod:`pumptrack.pumped_rollout`) up
+  to the target; when that rider does not get there either, the continuation from the
+  distance optimum over the settings' T, cut where it reaches the target;
 - periodic: the continuation in the loss scale (:mod:`pumptrack.steady`).
 """
 
@@ -17,8 +18,9 @@ import numpy as np
 from pumptrack import nlp, steady
 from pumptrack.guess import Guess, NoGuessError
 from pumptrack.problem import OcpSettings
+from pumptrack.pumped_rollout import pumped
 from pumptrack.rollout import simulate
-from pumptrack.trajectory import resample, time_to_reach
+from pumptrack.trajectory import Trajectory, resample, time_to_reach
 
 #: How long the passive guess may roll before it counts as never reaching the target [s], and
 #: how much of it is rolled out at a time.
@@ -53,7 +55,20 @@ def free_time_guess(settings: OcpSettings, backend: str) -> Guess:
         u = np.zeros(s.N)
         traj = simulate(s.initial_state, u, T0 / s.N, s.params, backend, s.track)
         return Guess(traj.x, u, T=T0)
+    ride = pumped(s.initial_state, _target(s), s.h, PASSIVE_GUESS_HORIZON, s.params, s.track,
+                  s.l_bounds, s.u_bounds, backend)  # fmt: skip
+    if ride is not None:
+        return _up_to_target(ride, s)
     return continuation_guess(s, backend)
+
+
+def _up_to_target(ride: Trajectory, s: OcpSettings) -> Guess:
+    """A ride that reaches the target as a free-time guess: on the N-interval grid up to the
+    time it gets there, which is the guess's T."""
+    t_end = time_to_reach(ride, _target(s))
+    assert t_end is not None, "the ride reaches the target"
+    on_grid = resample(ride, np.linspace(0.0, t_end, s.N + 1))
+    return Guess(on_grid.x, on_grid.u, T=t_end)
 
 
 def _target(s: OcpSettings) -> float:
@@ -116,10 +131,9 @@ def continuation_guess(settings: OcpSettings, backend: str) -> Guess:
         raise NoGuessError(
             f"{s.objective}: no initial guess reaches the target {s.track.coordinate} = "
             f"{target:.6g}: the passive bike does not get there within "
-            f"{PASSIVE_GUESS_HORIZON:g} s, nor does the distance optimum over T = {s.T:g} s "
+            f"{PASSIVE_GUESS_HORIZON:g} s, nor does a rider pumping by the coach's rule, nor the "
+            f"distance optimum over T = {s.T:g} s "
             f"(it reaches {reached:.6g}); the target may be out of reach from x0 = "
             f"{list(s.initial_state)}"
         )
-    grid = np.linspace(0.0, t_end, s.N + 1)
-    on_grid = resample(result.trajectory(), grid)
-    return Guess(on_grid.x, on_grid.u, T=t_end)
+    return _up_to_target(result.trajectory(), s)
