@@ -134,7 +134,7 @@ def tracks_rows(r: dict) -> list[list[str]]:
             fmt(cold["total_s"], " s"),
             "-",
             f"load and derivation {fmt(cold['load_s'])} s, base library build"
-            f" {fmt(cold['base_library_s'])} s, variant build and first evaluation"
+            f" {fmt(cold['base_library_s'])} s, jet module build and first evaluation"
             f" {fmt(cold['first_eval_s'])} s; without the base library {fmt(cold['track_s'])} s;"
             f" process {fmt(cold['wall_s'])} s",
         ]

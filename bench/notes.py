@@ -157,8 +157,8 @@ def track_notes(r: dict) -> list[str]:
         f" that it is a user's file) in a child process with an empty PUMPTRACK_CACHE_DIR:"
         f" tracks.load {med(cold, 'load_s'):.3g} s (parse, degeneracy check, SymPy derivation"
         f" and CSE of its jet, C and Python written), the base library's build"
-        f" {med(cold, 'base_library_s'):.3g} s (once per cache, not per track), the library"
-        f" variant with the track's jet and the first native evaluation"
+        f" {med(cold, 'base_library_s'):.3g} s (once per cache, not per track), the track's"
+        f" jet module (its jet compiled alone) and the first native evaluation"
         f" {med(cold, 'first_eval_s'):.3g} s; the child's start and imports"
         f" ({med(cold, 'import_s'):.3g} s) are not counted, its whole wall time was"
         f" {med(cold, 'wall_s'):.3g} s.",
@@ -204,15 +204,15 @@ def track_miss_notes(r: dict) -> list[str]:
         out.append(
             f"Missed first use: of {med(cold, 'total_s'):.3g} s, {med(cold, 'load_s'):.3g} s is"
             f" the load with the SymPy derivation and {med(cold, 'base_library_s'):.3g} +"
-            f" {med(cold, 'first_eval_s'):.3g} s the two compiles (the variant compiles the whole"
-            " library again, with the track's jet)."
+            f" {med(cold, 'first_eval_s'):.3g} s the library's build (once per cache) and the"
+            " jet module's."
         )
     if any(t.startswith("a cached track adds") for t in missed):
         c, b = first["cached"], first["builtin"]
         out.append(
             f"Missed cached use: load {med(c, 'load_s'):.3g} s vs {med(b, 'load_s'):.3g} s for"
             f" the built-in, first evaluation {med(c, 'first_eval_s'):.3g} s vs"
-            f" {med(b, 'first_eval_s'):.3g} s (the variant library's import and registration)."
+            f" {med(b, 'first_eval_s'):.3g} s (the jet module's import and registration)."
         )
     if any(t.startswith("paper's native solve") for t in missed):
         out.append(

@@ -14,9 +14,10 @@ from bench.ocp_contenders import OCP_BASELINE
 from bench.previous import PAPER_RTOL
 from pumptrack.problem import DEFAULT_SOLVER
 
-#: the issue's limits (issue 9, "Tracks as data"): a new track's first run, what a cached one
-#: adds, and the paper's native solve through the general path against the previous code
-FIRST_USE_LIMIT_S = 15.0
+#: the issues' limits: a new track's first run (issue 23, "Hard problems in seconds": 5 s with
+#: an empty cache; issue 9 had 15 s), what a cached one adds, and the paper's native solve
+#: through the general path against the previous code (issue 9, "Tracks as data")
+FIRST_USE_LIMIT_S = 5.0
 CACHED_ADDS_LIMIT_S = 0.1
 PAPER_SOLVE_RATIO_LIMIT = 1.1
 #: issue 13's goals: 2 workers >= 1.7x the points per second of 1, <= 20 % overhead per point
@@ -146,7 +147,7 @@ def track_targets(r: dict) -> list[dict]:
             f"a new track's first run (derivation + build) <= {FIRST_USE_LIMIT_S:g} s",
             f"{med(cold, 'total_s'):.3g} s for {name} in an empty cache (load and derivation"
             f" {med(cold, 'load_s'):.3g} s, base library build {med(cold, 'base_library_s'):.3g} s,"
-            f" track library variant and first evaluation {med(cold, 'first_eval_s'):.3g} s;"
+            f" the track's jet module and first evaluation {med(cold, 'first_eval_s'):.3g} s;"
             f" {med(cold, 'track_s'):.3g} s without the base library)",
             med(cold, "total_s") <= FIRST_USE_LIMIT_S,
         ),

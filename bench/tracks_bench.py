@@ -3,7 +3,7 @@ OCP on the other built-in tracks.
 
 First use: a copy of a built-in track file under another name (so that it is a user's file, not
 the built-in) is loaded in a child process with an empty ``PUMPTRACK_CACHE_DIR``: SymPy derives
-its jet, the C is written and compiled into a variant of the native library (and, the cache being
+its jet, the C is written and compiled alone into the track's jet module (and, the cache being
 empty, the base library is built first), then one native evaluation runs. Cached: the same file
 in a new process with that cache filled; the built-in track of the same geometry in a new process
 is the reference of what a cached user file adds. Every time is taken inside the child, after its
@@ -53,6 +53,7 @@ z[:, 0], z[:, 1], z[:, 2] = np.linspace(0.0, 1.0, 8), 1.0, 0.4
 out = dynamics.evaluate("rhs_jac", z, Params().as_array(), "native", track)
 t4 = time.perf_counter()
 lib = track.library()
+jet = native.library(track.extra) if track.extra is not None else None
 if base is None or lib is None or not np.all(np.isfinite(out)):
     raise SystemExit("no native evaluation of the track")
 print(json.dumps({
@@ -64,8 +65,8 @@ print(json.dumps({
     "track_s": (t2 - t1) + (t4 - t3),
     "derived": bool(said),
     "base_built": base.build_seconds is not None,
-    "variant": track.extra is not None,
-    "variant_built": track.extra is not None and lib.build_seconds is not None,
+    "jet_module": track.extra is not None,
+    "jet_built": jet is not None and jet.build_seconds is not None,
 }))
 """
 
@@ -119,18 +120,18 @@ def first_use_bench(plan: Plan, folder: Path) -> dict:
     home = Path(tempfile.mkdtemp(prefix="track-", dir=folder))
     path = str(user_track_file(home))
     warm = Path(tempfile.mkdtemp(prefix="cache-", dir=folder))
-    expect(first_use(path, warm), "filling the cache", derived=True, variant_built=True)
+    expect(first_use(path, warm), "filling the cache", derived=True, jet_built=True)
 
     def cold() -> dict[str, float]:
         fresh = Path(tempfile.mkdtemp(prefix="cache-", dir=folder))
-        flags = {"derived": True, "base_built": True, "variant": True, "variant_built": True}
+        flags = {"derived": True, "base_built": True, "jet_module": True, "jet_built": True}
         return expect(first_use(path, fresh), "first use", **flags)
 
-    flags = {"derived": False, "base_built": False, "variant_built": False}
+    flags = {"derived": False, "base_built": False, "jet_built": False}
     runs: dict[str, Run] = {
         "first_use": cold,
-        "cached": lambda: expect(first_use(path, warm), "cached use", variant=True, **flags),
-        "builtin": lambda: expect(first_use(USER_TRACK, warm), "built-in", variant=False, **flags),
+        "cached": lambda: expect(first_use(path, warm), "cached use", jet_module=True, **flags),
+        "builtin": lambda: expect(first_use(USER_TRACK, warm), "built-in", jet_module=False, **flags),
     }
     samples = alternate(runs, plan.repeats)
     out: dict = {k: {key: stat(v) for key, v in s.items()} for k, s in samples.items()}

@@ -2,8 +2,9 @@
 
 The library is cached per user in ``$PUMPTRACK_CACHE_DIR`` (default
 ``$XDG_CACHE_HOME/pumptrack`` or ``~/.cache/pumptrack``), in a folder named by a hash of the C
-sources, headers, compile flags, compiler and Python ABI. A user's closed-form track adds its
-generated jet to a variant of the library (:class:`Extra`), cached the same way. A build goes to
+sources, headers, compile flags, compiler and Python ABI. A user's closed-form track's generated
+jet is compiled alone into a module of its own (:class:`Extra`), cached the same way: a new
+track costs one small compile, not the library's again. A build goes to
 a private temporary folder that is renamed into place in one step, so processes building at
 once never see a half written library; a cached file whose SHA-256 does not match its record is
 rebuilt.
@@ -11,14 +12,13 @@ rebuilt.
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import importlib.util
 import os
-import shlex
 import shutil
 import subprocess
 import sys
-import sysconfig
 import tempfile
 import time
 from dataclasses import dataclass
@@ -27,18 +27,18 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from pumptrack.native_build import COMPILE_ARGS, MODULE_NAME
+from pumptrack.native_build import COMPILE_ARGS, EXT_SUFFIX, MODULE_NAME, compiler
 from pumptrack.sources import native_headers, native_sources
 
-EXT_SUFFIX = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
 DIGEST_NAME = "sha256"
 
 
 @dataclass(frozen=True)
 class Extra:
-    """Extra C sources of a library variant: (C file, header with its prototypes) pairs."""
+    """The C sources of a module beside the library (a user track's jet): (C file, header
+    with its prototypes) pairs."""
 
-    name: str  #: a C identifier that names the variant's extension module
+    name: str  #: a C identifier that names the extension module
     files: tuple[tuple[Path, Path], ...]
 
     def paths(self) -> list[Path]:
@@ -67,12 +67,6 @@ def cache_root() -> Path:
         return Path(os.environ["PUMPTRACK_CACHE_DIR"])
     base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
     return Path(base) / "pumptrack"
-
-
-def compiler() -> list[str]:
-    """The C compiler command setuptools will use (``$CC`` or Python's build compiler)."""
-    cc = os.environ.get("CC") or sysconfig.get_config_var("CC") or "cc"
-    return shlex.split(cc)
 
 
 def _module_name(extra: Extra | None) -> str:
@@ -180,7 +174,8 @@ def forced_python() -> bool:
 
 
 def library(extra: Extra | None = None) -> NativeLibrary | None:
-    """The native library (or a variant), or None (said once on stderr) for the fallback."""
+    """The native library (or an extra module beside it), or None (said once on stderr) for
+    the fallback."""
     return _library(extra)
 
 
@@ -191,8 +186,11 @@ def _library(extra: Extra | None) -> NativeLibrary | None:
         if extra is None:
             print("pumptrack: PUMPTRACK_BACKEND=python, using the Python fallback", file=sys.stderr)
         return None
-    if extra is not None and library() is None:
-        return None
+    if extra is not None:  # a track's jet module calls into the library: load that first,
+        base = library()  # in the global scope, where the jet's references resolve
+        if base is None:
+            return None
+        ctypes.CDLL(str(base.path), mode=os.RTLD_NOW | os.RTLD_GLOBAL)
     try:
         return load(extra)
     except NativeUnavailable as exc:

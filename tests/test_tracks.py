@@ -162,6 +162,12 @@ def test_user_track_file_is_generated_cached_and_equals_the_builtin(tmp_path: Pa
     assert first.returncode == 0, first.stderr
     generated = list((tmp_path / "cache" / "tracks").glob("*/pumptrack_jet_my_rollers_*.c"))
     assert len(generated) == 1
+    # one library and, beside it, the track's jet compiled alone (not the library again)
+    built = {p.name.split(".")[0]: p for p in (tmp_path / "cache").glob("*/*.so")}
+    assert len(built) == 2 and "_pumptrack_native" in built
+    (jet,) = (p for name, p in built.items() if name != "_pumptrack_native")
+    assert jet.stat().st_size < built["_pumptrack_native"].stat().st_size / 10
+    assert Path(first.stdout.strip()) == built["_pumptrack_native"]  # the track rides the library
     stamp = generated[0].stat().st_mtime_ns
     second = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
     assert second.returncode == 0 and second.stdout == first.stdout

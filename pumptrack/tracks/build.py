@@ -4,7 +4,7 @@ The built-in tracks' jets are committed in pumptrack/generated/ (``make derive``
 track file the SymPy derivation of its jet, the C and the Python text are written to
 ``<cache>/tracks/<hash>/`` (the hash covers the track's data and the generator, :func:`code_hash`)
 and published atomically, so that concurrent first uses never see half a folder; the C file then
-goes into a variant of the native library (:class:`pumptrack.native.Extra`).
+is compiled alone into a module beside the native library (:class:`pumptrack.native.Extra`).
 """
 
 from __future__ import annotations

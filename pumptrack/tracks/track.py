@@ -34,7 +34,7 @@ class Track:
     data: tuple[float, ...]  #: what the jet evaluator reads: parameter values or Fourier data
     jet_symbol: str  #: the C jet evaluator's name
     python_jet: Callable[[int, Any, Any], list] = field(compare=False, repr=False)
-    extra: native.Extra | None = None  #: library variant holding a user track's jet
+    extra: native.Extra | None = None  #: the module holding a user track's jet
     extent: float = 0.0  #: lap (closed) or length (open) in s
 
     @property
@@ -83,15 +83,20 @@ class Track:
         return out
 
     def library(self) -> native.NativeLibrary | None:
-        """The native library that holds this track's jet, or None for the Python fallback."""
-        return native.library(self.extra)
+        """The native library that rides this track (with its jet's module, for a user's
+        closed-form track), or None for the Python fallback."""
+        if self.extra is not None and native.library(self.extra) is None:
+            return None
+        return native.library()
 
     def native_geometry(self) -> tuple[native.NativeLibrary, int] | None:
         """(library, geometry id) of this track, registering it on first use; None: fallback."""
         lib = self.library()
         if lib is None:
             return None
-        return lib, _register(lib, self.jet_symbol, self.data)
+        holder = lib if self.extra is None else native.library(self.extra)
+        assert holder is not None, "library() checked the jet's module"
+        return lib, _register(lib, holder, self.jet_symbol, self.data)
 
     def defaults_raw(self) -> dict[str, Any]:
         """The track's [defaults] as written (x0 and v0 resolved by
@@ -143,12 +148,16 @@ _REGISTER_LOCK = threading.Lock()
 _REGISTERED: dict[tuple[str, str, tuple[float, ...]], int] = {}
 
 
-def _register(lib: native.NativeLibrary, symbol: str, data: tuple[float, ...]) -> int:
-    """Geometry id of (evaluator, data) in this library, added on first use."""
+def _register(
+    lib: native.NativeLibrary, holder: native.NativeLibrary, symbol: str, data: tuple[float, ...]
+) -> int:
+    """Geometry id of (evaluator, data) in this library, added on first use; the evaluator is
+    ``symbol`` of ``holder`` (the library itself, or a user track's jet module)."""
     key = (str(lib.path), symbol, data)
     with _REGISTER_LOCK:
         if key not in _REGISTERED:
-            fn = lib.ffi.addressof(lib.lib, symbol)
+            address = holder.ffi.cast("uintptr_t", holder.ffi.addressof(holder.lib, symbol))
+            fn = lib.ffi.cast("pt_jet_fn", int(address))
             buf = np.ascontiguousarray(data, dtype=float)
             gid = lib.lib.pt_geometry_add(fn, buf.shape[0], lib.ffi.from_buffer("double[]", buf))
             if gid < 0:
