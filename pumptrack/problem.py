@@ -284,6 +284,13 @@ class OcpSettings:
             # min-time: rollers 217 against IPOPT's 116 iterations, 7.8 against 7.4 s; oval
             # 271 against 161, 13.2 against 12.5 s; the same T to 2e-10 s)
             solver = "ipopt"
+        if solver == "fatrop" and self.w_prime is not None and self.objective == "periodic":
+            # W_N = W_0 couples the last stage to the first (the entry state is carried along
+            # the stages for fatrop, pumptrack.periodic; the balance's start is not)
+            raise ValueError(
+                "a periodic lap's W' balance is not in fatrop's stage order: --solver ipopt, "
+                "or no W'"
+            )
         if solver not in SOLVERS:
             raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
         if solver == "fatrop" and self.hessian != "exact":

@@ -27,6 +27,7 @@ from pumptrack.fatigue import balance as w_prime_balance
 from pumptrack.fatigue import rate as w_prime_rate
 from pumptrack.integrator import STAGE_OFFSETS
 from pumptrack.nlp import OcpResult
+from pumptrack.params import Params
 from pumptrack.problem import OcpSettings
 from pumptrack.rideable import judge
 from pumptrack.tracks.__main__ import show
@@ -359,9 +360,13 @@ def test_fatrop_holds_the_w_prime_balance_in_its_stage_order() -> None:
     assert by_fatrop.balance[0] == 250.0
 
 
-def test_the_w_prime_balance_needs_both_values() -> None:
+def test_the_w_prime_balance_is_refused_where_it_is_not_posed() -> None:
     with pytest.raises(ValueError, match="needs both critical_power"):
         OcpSettings(w_prime=3000.0)
+    oval = tracks.load("oval")
+    with pytest.raises(ValueError, match="periodic lap's W' balance is not in fatrop's"):
+        OcpSettings(track=oval, objective="periodic", power=300.0, params=Params(c_rr=0.01),
+                    critical_power=300.0, w_prime=3000.0, solver="fatrop")  # fmt: skip
 
 
 def test_compare_draws_two_runs_and_refuses_what_it_cannot(tmp_path, capsys) -> None:
