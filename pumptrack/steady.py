@@ -68,6 +68,16 @@ COARSE_N = 100
 LAP_TIME_STEPS = 6
 MAX_RETIME = 1.25
 POWER_MATCH = 0.05
+#: IPOPT's start on the refined lap: a small barrier parameter and bound push keep the
+#: interpolated coarse optimum where it is (the defaults, mu 0.1 and a push of 1e-2, move it into
+#: the interior first). Measured on the settings' N = 500 from the N = 100 lap, realistic, 300 W
+#: (IPOPT iterations, time, T): the oval 1315 it, 351 s, 6.068414016 s -> 151 it, 28 s,
+#: 6.068413235 s; the small-loop example 156 it, 25 s, 5.414656 s -> 145 it, 31 s, 5.404716 s.
+#: mu_init 1e-6 took the oval 381 iterations, 1e-3 did not converge in 600.
+REFINE_START = {
+    "ipopt": {"mu_init": 1e-4, **{k: 1e-6 for k in (
+        "bound_push", "bound_frac", "slack_bound_push", "slack_bound_frac")}},
+}  # fmt: skip
 #: Points of the centreline's arc-length quadrature (periodic trapezoid: spectral).
 ARC_POINTS = 4096
 
@@ -351,7 +361,9 @@ def solve(settings: OcpSettings, backend: str = "native", say: Say = None) -> Ou
     # no lap at the full losses: the answer's problem (the power mode's: at its lap time)
     fine = settings if coarse.exists else scaled(coarse.continuation.settings, scale)
     fine = fine.with_(intervals=settings.N)
-    result = nlp.solve(fine, backend, refined(coarse.result, settings.N))
+    options = REFINE_START if fine.solver == "ipopt" else None
+    result = nlp.solve_from(nlp.build_nlp(fine, backend, solver_options=options),
+                            refined(coarse.result, settings.N))  # fmt: skip
     c = coarse.continuation
     c.record(scale, result)
     return Outcome(result, coarse.exists, c, describe(settings, result, coarse.exists, c))
