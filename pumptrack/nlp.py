@@ -57,6 +57,13 @@ WARM_START_OPTIONS = {
     "warm_start_slack_bound_frac": 1e-12,
     "warm_start_mult_bound_push": 1e-12,
 }
+#: IPOPT's barrier update with path limits (the realistic model's N >= 0, grip, the rider's
+#: force, power and W'): adaptive instead of monotone. Measured, realistic min-time (IPOPT
+#: iterations monotone -> adaptive, T equal to 2e-8 s unless said): rollers 116 -> 64 (9.0 ->
+#: 5.7 s), oval 161 -> 129, small-loop 235 -> 183 (T 4.8 us longer), big-loop 529 -> 300 (74 ->
+#: 44 s), double 133 -> 79, rhythm-straight 82 -> 80, downhill-rollers 86 -> 83. The ideal
+#: problems (the paper's) keep IPOPT's default.
+LIMITS_OPTIONS = {"mu_strategy": "adaptive"}
 #: fatrop relaxes every bound by ``1e-8 max(1, |b|)`` (as IPOPT's bound_relax_factor, which fatrop
 #: does not expose), of the variables and of the inequality constraints: its bounds are tightened
 #: by that much so that its optimum keeps the bounds as given (IPOPT: honor_original_bounds).
@@ -174,6 +181,7 @@ def nlpsol_options(
             "hessian_approximation": settings.hessian,
             # IPOPT relaxes bounds by 1e-8 internally; report a point inside the real ones.
             "honor_original_bounds": "yes",
+            **(LIMITS_OPTIONS if settings.limits.active and not warm_start else {}),
             **(WARM_START_OPTIONS if warm_start else {}),
         }
     else:
