@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pumptrack import dynamics, layout, ocp
+from pumptrack import dynamics, layout, nlp, ocp
 from pumptrack.event_rollout import (
     FLIGHT,
     GROUND,
@@ -127,7 +127,11 @@ def from_run(name: str, run: HybridRun, settings: OcpSettings) -> Start:
 def grazing(settings: OcpSettings, backend: str) -> Start | None:
     """The grazing start (module docstring); None when the ground-only optimum has no N = 0
     arc or is not found."""
-    held = ocp.solve(settings.with_(solver="ipopt", min_normal_force=0.0), backend)
+    ground = settings.with_(solver="ipopt", min_normal_force=0.0)
+    # IPOPT's monotone barrier, as the multi-phase NLP's (pumptrack.multiphase says why)
+    held = ocp.solve(
+        ground, backend, nlp=nlp.build_nlp(ground, backend, solver_options={"ipopt": nlp.MONOTONE})
+    )
     if not held.success:
         return None
     normal = dynamics.contact(held.x[:-1], held.u, held.settings.params, held.backend,

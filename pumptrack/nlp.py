@@ -62,8 +62,11 @@ WARM_START_OPTIONS = {
 #: iterations monotone -> adaptive, T equal to 2e-8 s unless said): rollers 116 -> 64 (9.0 ->
 #: 5.7 s), oval 161 -> 129, small-loop 235 -> 183 (T 4.8 us longer), big-loop 529 -> 300 (74 ->
 #: 44 s), double 133 -> 79, rhythm-straight 82 -> 80, downhill-rollers 86 -> 83. The ideal
-#: problems (the paper's) keep IPOPT's default.
+#: problems (the paper's) keep IPOPT's default, and so does the jump search (its multi-phase
+#: NLP and its grazing start, MONOTONE; pumptrack.multiphase says why).
 LIMITS_OPTIONS = {"mu_strategy": "adaptive"}
+#: IPOPT's default barrier update, for the NLPs that keep it with limits (the jump search's)
+MONOTONE = {"mu_strategy": "monotone"}
 #: fatrop relaxes every bound by ``1e-8 max(1, |b|)`` (as IPOPT's bound_relax_factor, which fatrop
 #: does not expose), of the variables and of the inequality constraints: its bounds are tightened
 #: by that much so that its optimum keeps the bounds as given (IPOPT: honor_original_bounds).
