@@ -1,7 +1,7 @@
 """``python -m bench``: the native path against CasADi's own evaluators, same problem.
 
-Eleven benchmarks (issues 6, 9, 11, 12, 13 and 14, the OCP limits and the track corpus), the
-first ten written to ``OUT/results.json`` and ``OUT/results.md``:
+Twelve benchmarks (issues 6, 9, 11, 12, 13, 14 and 23, the OCP limits and the track corpus),
+the first eleven written to ``OUT/results.json`` and ``OUT/results.md``:
 
 1. the paper's OCP solve: native externals, CasADi SX/MX on CasADi's virtual machine, and the
    NLP compiled by CasADi's JIT; set-up, solve, the split between NLP evaluations and IPOPT;
@@ -22,7 +22,9 @@ first ten written to ``OUT/results.json`` and ``OUT/results.md``:
    time on the rollers and the oval, each with IPOPT and fatrop (``objectives_bench``);
 10. minimum time with jumps on the roller benchmark: the multi-phase NLP with a flight, and
     over one ground phase, against pumptrack.ocp's ground-only min-time (``jumps_bench``);
-11. the track corpus (tests/data/corpus.py): every objective that applies on each of its
+11. the hard problems against their easy twins: realistic against ideal min-time on the rollers
+    and the oval, the periodic lap at 300 W against the distance solve (``hard_bench``);
+12. the track corpus (tests/data/corpus.py): every objective that applies on each of its
     tracks, realistic and ideal, solved or answered (``corpus_bench``; hours in full, so only
     with ``--only corpus``, which ``make bench`` runs after the others; ``--tracks K`` and
     ``--objectives a,b`` choose a part).
@@ -33,8 +35,9 @@ tables give medians and min-max. ``--quick`` runs tiny sizes once (for the test)
 ``--only figures`` runs benchmark 7 alone (its table, target and notes stand alone) into
 ``OUT/figures.json`` and ``OUT/figures.md``, leaving results.json as it is; ``--only
 objectives`` runs benchmark 9 so, into ``OUT/objectives.json`` and ``OUT/objectives.md``, and
-``--only jumps`` benchmark 10 into ``OUT/jumps.json`` and ``OUT/jumps.md``, ``--only corpus``
-benchmark 11 into ``OUT/corpus.json`` and ``OUT/corpus.md`` (with its table of runs).
+``--only jumps`` benchmark 10 into ``OUT/jumps.json`` and ``OUT/jumps.md``, ``--only hard``
+benchmark 11 into ``OUT/hard.json`` and ``OUT/hard.md``, ``--only corpus`` benchmark 12 into
+``OUT/corpus.json`` and ``OUT/corpus.md`` (with its table of runs).
 """
 
 from __future__ import annotations
@@ -49,6 +52,7 @@ from bench.corpus_bench import OBJECTIVES as CORPUS_OBJECTIVES
 from bench.corpus_bench import corpus_bench
 from bench.dynamics_speed import dynamics_bench
 from bench.figures_bench import figures_bench
+from bench.hard_bench import hard_bench
 from bench.jumps_bench import jumps_bench
 from bench.limits_bench import limits_bench
 from bench.machine import machine
@@ -66,8 +70,8 @@ from bench.tracks_bench import tracks_bench
 #: The benchmarks by name, in the order of a full run; the ones --only can run alone.
 #: The corpus (hours) runs only alone: ``make bench`` runs it after the others.
 BENCHMARKS = ("ocp", "dynamics", "pipeline", "tracks", "limits", "figures", "sweep", "objectives",
-              "jumps")  # fmt: skip
-ALONE = ("figures", "objectives", "jumps", "corpus")
+              "jumps", "hard")  # fmt: skip
+ALONE = ("figures", "objectives", "jumps", "hard", "corpus")
 
 
 def run(plan: Plan, only: str | None = None, corpus: dict | None = None) -> dict:
@@ -105,6 +109,8 @@ def run(plan: Plan, only: str | None = None, corpus: dict | None = None) -> dict
             results["objectives"] = objectives_bench(plan)
         if "jumps" in wanted:
             results["jumps"] = jumps_bench(plan)
+        if "hard" in wanted:
+            results["hard"] = hard_bench(plan)
         if "corpus" in wanted:
             results["corpus"] = corpus_bench(plan, Path(tmp), **(corpus or {}))
     results["targets"] = targets(results)

@@ -1,4 +1,4 @@
-"""Benchmark 11: every objective on the track corpus (tests/data/corpus.py), realistic and ideal.
+"""Benchmark 12: every objective on the track corpus (tests/data/corpus.py), realistic and ideal.
 
 For each corpus track and each objective that applies to it (:data:`OBJECTIVES`: distance and
 min-time everywhere, laps and periodic on the loops, min-time with jumps on the planar
@@ -153,7 +153,7 @@ def totals(rows: list[dict]) -> dict:
 def corpus_bench(plan: Plan, tmp: Path, tracks: int | None = None,
                  objectives: tuple[str, ...] | None = None,
                  extra: tuple[str, ...] = ()) -> dict:  # fmt: skip
-    """Benchmark 11 on the first ``tracks`` corpus tracks (all: None) and ``objectives`` (all:
+    """Benchmark 12 on the first ``tracks`` corpus tracks (all: None) and ``objectives`` (all:
     None); ``extra`` arguments go to every solve (--quick: the plan's short horizon)."""
     if plan.quick:
         tracks, objectives, extra = 1, ("distance",), (*plan.solve_args, *extra)

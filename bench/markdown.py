@@ -297,6 +297,24 @@ def jumps_rows(r: dict) -> list[list[str]]:
     ]
 
 
+def hard_rows(r: dict) -> list[list[str]]:
+    """Table rows of benchmark 11: the hard problems and their easy twins."""
+    h = r["hard"]
+    rows = [
+        [
+            f"{e['label']} (N={e['N']}, {e['solver']})",
+            fmt(e["total_s"], " s"),
+            "-",
+            f"{e['iterations']['median']:.0f} it; T = {e['T']:.6f} s"
+            + ("" if e["success"] else " **failed**"),
+        ]
+        for e in h["problems"].values()
+    ]
+    rows += [[name, "-", f"{q['ratio']:.2f}x", f"bar: {q['limit']:g}x (guess, build and solve)"]
+             for name, q in h["ratios"].items()]  # fmt: skip
+    return rows
+
+
 def _cell(run: dict | None) -> list[str]:
     """Status, iterations, solve time of one run, as table cells."""
     if run is None:
@@ -371,6 +389,7 @@ SECTION_ROWS = (
     ("sweep", sweep_rows),
     ("objectives", objective_rows),
     ("jumps", jumps_rows),
+    ("hard", hard_rows),
     ("corpus", corpus_rows),
 )
 

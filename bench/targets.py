@@ -56,9 +56,20 @@ def targets(r: dict) -> list[dict]:
         rows += sweep_targets(r)
     if "objectives" in r:
         rows += objective_targets(r)
+    if "hard" in r:
+        rows += hard_targets(r)
     if "corpus" in r:
         rows.append(corpus_target(r))
     return rows
+
+
+def hard_targets(r: dict) -> list[dict]:
+    """Issue 23's ratios: each hard problem's time against its easy twin's, within its bar."""
+    return [
+        target(f"{name} <= {q['limit']:g}x", f"{q['ratio']:.2f}x",
+               q["ratio"] <= q["limit"] and r["hard"]["problems"][q["hard"]]["success"])
+        for name, q in r["hard"]["ratios"].items()
+    ]  # fmt: skip
 
 
 def corpus_target(r: dict) -> dict:

@@ -131,7 +131,9 @@ def first_use_bench(plan: Plan, folder: Path) -> dict:
     runs: dict[str, Run] = {
         "first_use": cold,
         "cached": lambda: expect(first_use(path, warm), "cached use", jet_module=True, **flags),
-        "builtin": lambda: expect(first_use(USER_TRACK, warm), "built-in", jet_module=False, **flags),
+        "builtin": lambda: expect(
+            first_use(USER_TRACK, warm), "built-in", jet_module=False, **flags
+        ),
     }
     samples = alternate(runs, plan.repeats)
     out: dict = {k: {key: stat(v) for key, v in s.items()} for k, s in samples.items()}

@@ -36,7 +36,7 @@ PAPER_FIGURES = len(figures.figures_for(for_track(tracks.load("paper"))))
 REPO = Path(__file__).resolve().parents[1]
 SECTIONS = (
     "machine", "plan", "ocp", "dynamics", "floor", "pipeline", "tracks", "limits", "figures",
-    "sweep", "objectives", "jumps", "targets", "notes",
+    "sweep", "objectives", "jumps", "hard", "targets", "notes",
 )  # fmt: skip
 OCP_CONTENDERS = ("native", "native_lbfgs", "sx_vm", "mx_vm", "jit-O1")
 #: stats whose median must be strictly positive (the others may be 0, e.g. no Hessian calls)
