@@ -35,7 +35,8 @@ PROBLEMS: dict[str, tuple[str, dict]] = {
     "rollers/realistic": ("min-time on the rollers, realistic", {"track": "rollers"}),
     "oval/ideal": ("min-time on the oval, ideal", {"track": "oval", "ideal": True}),
     "oval/realistic": ("min-time on the oval, realistic", {"track": "oval"}),
-    "oval/distance": ("distance on the oval, realistic", {"track": "oval"}),
+    "oval/distance": ("distance on the oval, realistic",
+                      {"track": "oval", "objective": "distance"}),
     "oval/periodic": ("periodic lap at 300 W on the oval, realistic",
                       {"track": "oval", "objective": "periodic", "power": 300.0}),
 }  # fmt: skip
