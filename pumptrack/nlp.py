@@ -62,8 +62,10 @@ WARM_START_OPTIONS = {
 #: iterations monotone -> adaptive, T equal to 2e-8 s unless said): rollers 116 -> 64 (9.0 ->
 #: 5.7 s), oval 161 -> 129, small-loop 235 -> 183 (T 4.8 us longer), big-loop 529 -> 300 (74 ->
 #: 44 s), double 133 -> 79, rhythm-straight 82 -> 80, downhill-rollers 86 -> 83. The ideal
-#: problems (the paper's) keep IPOPT's default, and so does the jump search (its multi-phase
-#: NLP and its grazing start, MONOTONE; pumptrack.multiphase says why).
+#: problems (the paper's) keep IPOPT's default, and so do the distance objective (the README's
+#: club stadium, realistic, took 431 iterations with the adaptive update against 262; the
+#: oval's 84 against 98) and the jump search (its multi-phase NLP and its grazing start,
+#: MONOTONE; pumptrack.multiphase says why).
 LIMITS_OPTIONS = {"mu_strategy": "adaptive"}
 #: IPOPT's default barrier update, for the NLPs that keep it with limits (the jump search's)
 MONOTONE = {"mu_strategy": "monotone"}
@@ -168,6 +170,11 @@ class Nlp:
         return x, u, float(p[0]) if p.size else self.settings.T
 
 
+def _adaptive(settings: OcpSettings) -> bool:
+    """Whether IPOPT takes LIMITS_OPTIONS: path limits, and not the distance objective."""
+    return settings.limits.active and settings.objective != "distance"
+
+
 def nlpsol_options(
     settings: OcpSettings, expand: bool, warm_start: bool, extra: dict | None
 ) -> dict:
@@ -184,7 +191,7 @@ def nlpsol_options(
             "hessian_approximation": settings.hessian,
             # IPOPT relaxes bounds by 1e-8 internally; report a point inside the real ones.
             "honor_original_bounds": "yes",
-            **(LIMITS_OPTIONS if settings.limits.active and not warm_start else {}),
+            **(LIMITS_OPTIONS if _adaptive(settings) and not warm_start else {}),
             **(WARM_START_OPTIONS if warm_start else {}),
         }
     else:
