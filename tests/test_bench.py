@@ -191,7 +191,9 @@ def test_objectives_and_solvers(results: dict) -> None:
 @pytest.mark.slow
 def test_targets(results: dict) -> None:
     rows = results["targets"]
-    assert len(rows) == 20
+    assert len(rows) == 22  # 20, and benchmark 11's two min-time ratios (--quick: no periodic)
+    for name in ("rollers: realistic / ideal min-time", "oval: realistic / ideal min-time"):
+        assert sum(t["target"].startswith(name) for t in rows) == 1, name
     figures = [t for t in rows if t["target"].startswith("warm end-to-end solve with all figures")]
     assert len(figures) == 1 and "--no-figures" in figures[0]["measured"]
     assert {t["status"] for t in rows} <= {"met", "missed", "skipped"}
@@ -200,6 +202,23 @@ def test_targets(results: dict) -> None:
     skipped = [t["target"] for t in rows if t["status"] == "skipped"]
     assert sum(t.startswith("paper's") for t in skipped) == 2
     assert sum(t.startswith("min-time on the") and "paper" not in t for t in skipped) == 2
+
+
+@pytest.mark.slow
+def test_the_hard_problems_and_their_twins(results: dict) -> None:
+    """Benchmark 11 in --quick: realistic and ideal min-time on the rollers and the oval on
+    60 intervals, each pair's ratio from its medians; the periodic lap and its twin left out."""
+    hard = results["hard"]
+    tracks_ = ("rollers", "oval")
+    assert set(hard["problems"]) == {f"{t}/{m}" for t in tracks_ for m in ("ideal", "realistic")}
+    for key, p in hard["problems"].items():
+        assert p["N"] == 60 and p["iterations"]["median"] > 0, key
+        assert p["model"] == key.split("/")[1], key
+    for t in tracks_:
+        q = hard["ratios"][f"{t}: realistic / ideal min-time"]
+        times = [hard["problems"][f"{t}/{m}"]["total_s"]["median"] for m in ("realistic", "ideal")]
+        assert q["ratio"] == pytest.approx(times[0] / times[1]) and q["limit"] == 3.0
+    assert len(hard["ratios"]) == 2
 
 
 @pytest.mark.slow
