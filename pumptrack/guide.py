@@ -177,19 +177,22 @@ def _runs(m: FloatArray, l: FloatArray, phase: tuple[str, ...], a: int, b: int):
         j = k
         while j + 1 < b and phase[j + 1] == phase[k]:
             j += 1
-        change = float(l[min(j + 1, b)] - l[k])
         if phase[k] != "hold":
-            if runs and runs[-1][0] == phase[k]:
-                runs[-1] = (phase[k], runs[-1][1] + change)
-            else:
-                runs.append((phase[k], change))
+            _join(runs, phase[k], float(l[min(j + 1, b)] - l[k]))
         k = j + 1
     out: list[tuple[str, float]] = []
     for p, c in runs:  # the small ones dropped, the ones they parted joined
-        if abs(c) < MIN_CHANGE_M:
-            continue
-        out[-1:] = [(p, out[-1][1] + c)] if out and out[-1][0] == p else [*out[-1:], (p, c)]
+        if abs(c) >= MIN_CHANGE_M:
+            _join(out, p, c)
     return out
+
+
+def _join(runs: list[tuple[str, float]], phase: str, change: float) -> None:
+    """Append (phase, change) to the runs, added to the last one if it is the same phase."""
+    if runs and runs[-1][0] == phase:
+        runs[-1] = (phase, runs[-1][1] + change)
+    else:
+        runs.append((phase, change))
 
 
 class _Along:

@@ -281,8 +281,9 @@ class OcpSettings:
         solver = DEFAULT_SOLVER[self.objective] if self.solver is None else self.solver
         if self.solver is None and (self.grip is not None or self.w_prime is not None):
             # fatrop solves these too, in more iterations for no less time (measured, realistic
-            # min-time: rollers 217 against IPOPT's 116 iterations, 7.8 against 7.4 s; oval
-            # 271 against 161, 13.2 against 12.5 s; the same T to 2e-10 s)
+            # min-time: rollers 217 against IPOPT's 116 iterations with its monotone barrier,
+            # 7.8 against 7.4 s, and 64 with its adaptive one, nlp.LIMITS_OPTIONS; oval 271
+            # against 161 and 129; the same T to 2e-10 s)
             solver = "ipopt"
         if solver == "fatrop" and self.w_prime is not None and self.objective == "periodic":
             # W_N = W_0 couples the last stage to the first (the entry state is carried along
