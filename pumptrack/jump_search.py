@@ -38,8 +38,9 @@ from pumptrack.event_rollout import (
 )
 from pumptrack.hybrid_model import HybridModel, embed
 from pumptrack.input_schedule import InputSchedule
-from pumptrack.jump_starts import Start, from_run, phases_of, starts
+from pumptrack.jump_starts import Start, from_run, held_down, phases_of, starts
 from pumptrack.multiphase import JumpResult, PhasePlan, build, solve
+from pumptrack.nlp import OcpResult
 from pumptrack.phase_functions import PhaseFunctions, phase_functions
 from pumptrack.problem import OcpSettings
 
@@ -82,6 +83,8 @@ class JumpSolution:
     start: str = "passive"  #: the start the sequence loop began from
     #: every starting sequence's outcome (this one among them)
     candidates: list[JumpSolution] = field(default_factory=list)
+    #: pumptrack.ocp's ground-only optimum with N >= 0 the starts were taken from
+    held: OcpResult | None = None
 
 
 def schedule_of(result: JumpResult) -> InputSchedule:
@@ -178,7 +181,8 @@ def solve_with_jumps(
     model = HybridModel(settings.track, settings.params, backend)
     quantities = path_constraints.flight_quantities(settings.limits)
     fns = phase_functions(settings.params, settings.track, model.backend, quantities)
-    todo = starts(model, settings, model.backend)
+    held = held_down(settings, model.backend)
+    todo = starts(model, settings, held)
     passive = todo[0].run
     assert passive is not None
     best: JumpSolution | None = None
@@ -194,5 +198,5 @@ def solve_with_jumps(
         if usable and (best is None or result.T < best.result.T):
             best = found
     chosen = best or candidates[0]
-    chosen.candidates = candidates
+    chosen.candidates, chosen.held = candidates, held
     return chosen

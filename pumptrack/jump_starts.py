@@ -2,14 +2,15 @@
 
 - ``passive``: the passive event-driven ride (u = 0, lift-offs where N falls through 0): its
   phases (ground, flight, ground, ...) and its states;
-- ``ground only``: the passive ride held on the ground (one ground phase; the optimum then
-  never flies: the N >= 0 problem in the multi-phase code);
-- ``grazing``: pumptrack.ocp's ground-only optimum with N >= 0, its arcs where N = 0 (the
-  ground only just holds the bike) made flight phases with gap = 0: a feasible point of the
-  multi-phase NLP with the ground-only time, from which the solver looks for a flight that
-  beats it. IPOPT starts it with a small barrier parameter and bound push so that it stays
-  near that point (from the default ones it wanders off to the long flights of the passive
-  sequence).
+- ``ground only``: one ground phase (the optimum then never flies: the N >= 0 problem in the
+  multi-phase code), started from pumptrack.ocp's ground-only optimum with N >= 0 (solved once,
+  :func:`held_down`) with :data:`NEAR_OPTIONS`, so that the multi-phase code only confirms it
+  (or, when that optimum is not found, from the passive ride held on the ground);
+- ``grazing``: the same ground-only optimum, its arcs where N = 0 (the ground only just holds
+  the bike) made flight phases with gap = 0: a feasible point of the multi-phase NLP with the
+  ground-only time, from which the solver looks for a flight that beats it. IPOPT starts it
+  with :data:`NEAR_OPTIONS` so that it stays near that point (from the default ones it wanders
+  off to the long flights of the passive sequence).
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from pumptrack.event_rollout import (
 )
 from pumptrack.hybrid_model import HybridModel, embed, ground_part
 from pumptrack.multiphase import PhasePlan, PhaseValues
+from pumptrack.nlp import OcpResult
 from pumptrack.problem import OcpSettings
 
 #: A phase of a run shorter than this [s] does not count (a lift-off at the landing instant).
@@ -39,10 +41,10 @@ MIN_PHASE = 1e-9
 MIN_GAP = 1e-6
 #: An arc of the ground-only optimum with N below this at its nodes [N] is grazing.
 GRAZING_N = 1e-3
-#: IPOPT options of the grazing start: stay near the point given, and give up after 500
-#: iterations (measured: 305 on the benchmark at N = 500; at N = 120 IPOPT wanders off and
-#: declares the problem infeasible after 1348).
-GRAZING_OPTIONS = {"mu_init": 1e-6, "bound_push": 1e-9, "bound_frac": 1e-9,
+#: IPOPT options of a start at an optimum (grazing, ground only): stay near the point given, and
+#: give up after 500 iterations (measured: 305 on the benchmark at N = 500; at N = 120 IPOPT
+#: wanders off and declares the problem infeasible after 1348).
+NEAR_OPTIONS = {"mu_init": 1e-6, "bound_push": 1e-9, "bound_frac": 1e-9,
                    "slack_bound_push": 1e-9, "slack_bound_frac": 1e-9,
                    "max_iter": 500}  # fmt: skip
 
@@ -124,16 +126,30 @@ def from_run(name: str, run: HybridRun, settings: OcpSettings) -> Start:
     return Start(name, plan, guess_from_run(run, plan), None, run)
 
 
-def grazing(settings: OcpSettings, backend: str) -> Start | None:
-    """The grazing start (module docstring); None when the ground-only optimum has no N = 0
-    arc or is not found."""
+def held_down(settings: OcpSettings, backend: str) -> OcpResult:
+    """pumptrack.ocp's ground-only optimum with N >= 0 (what ``--no-lift-off`` solves), with
+    IPOPT's monotone barrier, as the multi-phase NLP's (pumptrack.multiphase says why)."""
     ground = settings.with_(solver="ipopt", min_normal_force=0.0)
-    # IPOPT's monotone barrier, as the multi-phase NLP's (pumptrack.multiphase says why)
-    held = ocp.solve(
-        ground, backend, nlp=nlp.build_nlp(ground, backend, solver_options={"ipopt": nlp.MONOTONE})
-    )
-    if not held.success:
-        return None
+    built = nlp.build_nlp(ground, backend, solver_options={"ipopt": nlp.MONOTONE})
+    return ocp.solve(ground, backend, nlp=built)
+
+
+def _phase(mode: str, held: OcpResult, a: int, b: int) -> PhaseValues:
+    """Nodes a..b of the ground-only optimum as one phase's guess."""
+    x = held.x[a : b + 1] if mode == GROUND else np.array([embed(r) for r in held.x[a : b + 1]])
+    return PhaseValues(mode, x, held.u[a:b], float(held.t[b] - held.t[a]))
+
+
+def ground_only(held: OcpResult) -> Start:
+    """The ground-only start at the ground-only optimum (module docstring)."""
+    n = held.u.size
+    return Start("ground only", PhasePlan((GROUND,), (n,)), [_phase(GROUND, held, 0, n)],
+                 NEAR_OPTIONS)  # fmt: skip
+
+
+def grazing(held: OcpResult) -> Start | None:
+    """The grazing start (module docstring); None when the ground-only optimum has no N = 0
+    arc."""
     normal = dynamics.contact(held.x[:-1], held.u, held.settings.params, held.backend,
                               held.settings.track).normal  # fmt: skip
     low = np.append(normal < GRAZING_N, False)
@@ -146,16 +162,16 @@ def grazing(settings: OcpSettings, backend: str) -> Start | None:
         if b <= a:
             continue
         mode = GROUND if k % 2 == 0 else FLIGHT
-        x = held.x[a : b + 1] if mode == GROUND else np.array([embed(r) for r in held.x[a : b + 1]])
         modes.append(mode)
         intervals.append(b - a)
-        guess.append(PhaseValues(mode, x, held.u[a:b], float(held.t[b] - held.t[a])))
-    return Start("grazing", PhasePlan(tuple(modes), tuple(intervals)), guess, GRAZING_OPTIONS)
+        guess.append(_phase(mode, held, a, b))
+    return Start("grazing", PhasePlan(tuple(modes), tuple(intervals)), guess, NEAR_OPTIONS)
 
 
-def starts(model: HybridModel, settings: OcpSettings, backend: str) -> list[Start]:
-    """Every start (module docstring) for the settings."""
-    out = [from_run("passive", passive_run(model, settings, True), settings),
-           from_run("ground only", passive_run(model, settings, False), settings)]  # fmt: skip
-    touching = grazing(settings, backend)
-    return out + ([touching] if touching is not None else [])
+def starts(model: HybridModel, settings: OcpSettings, held: OcpResult) -> list[Start]:
+    """Every start (module docstring) for the settings, from ``held`` (:func:`held_down`)."""
+    out = [from_run("passive", passive_run(model, settings, True), settings)]
+    if not held.success:
+        return [*out, from_run("ground only", passive_run(model, settings, False), settings)]
+    touching = grazing(held)
+    return [*out, ground_only(held), *([touching] if touching is not None else [])]

@@ -22,6 +22,7 @@ from pumptrack.cli_common import InputError
 from pumptrack.event_rollout import H_DEFAULT, HybridRun, HybridSettings
 from pumptrack.hybrid_model import HybridModel, flight_unsupported
 from pumptrack.jump_search import JumpSolution, replay, solve_with_jumps
+from pumptrack.nlp import OcpResult
 from pumptrack.problem import OcpSettings
 
 #: Options a solve with jumps does not take, and why.
@@ -82,14 +83,15 @@ def _candidate(c: JumpSolution) -> dict:
             "rounds": [x.as_dict() for x in c.rounds], **_ride(c.run)}  # fmt: skip
 
 
-def _ground_only(settings: OcpSettings, backend: str) -> dict:
-    """The ground-only min-time optima on the same target: held down (N >= 0) and pulling."""
-    out = {}
-    for name, floor in (("no_lift_off", 0.0), ("ground_pulls", None)):
-        res = ocp.solve(settings.with_(solver="ipopt", min_normal_force=floor), backend)
-        out[name] = {"T": res.T if res.success else None, "status": res.status,
-                     "iterations": res.iterations, "solve_seconds": res.solve_seconds}  # fmt: skip
-    return out
+def _ground_only(settings: OcpSettings, backend: str, held: OcpResult | None) -> dict:
+    """The ground-only min-time optima on the same target: held down (N >= 0; the jump
+    search's own, ``held``, when it has one) and pulling."""
+    ground = settings.with_(solver="ipopt")
+    down = held or ocp.solve(ground.with_(min_normal_force=0.0), backend)
+    pulls = ocp.solve(ground.with_(min_normal_force=None), backend)
+    return {name: {"T": res.T if res.success else None, "status": res.status,
+                   "iterations": res.iterations, "solve_seconds": res.solve_seconds}
+            for name, res in (("no_lift_off", down), ("ground_pulls", pulls))}  # fmt: skip
 
 
 def summarize(model: HybridModel, sol: JumpSolution, settings: OcpSettings,
@@ -213,12 +215,12 @@ def run(opts: dict, settings: OcpSettings) -> int:
     say = (lambda _: None) if opts["quiet"] else (lambda line: print(line, flush=True))
     start = time.perf_counter()
     try:
-        sol = solve_with_jumps(settings, opts["backend"], say)
+        sol = solve_with_jumps(settings, opts["backend"], say, None if opts["quiet"] else say)
     except ValueError as exc:
         raise InputError(str(exc)) from exc
     model = HybridModel(settings.track, settings.params, opts["backend"])
     say("pumptrack: the ground-only optima on the same target ...")
-    summary = summarize(model, sol, settings, _ground_only(settings, opts["backend"]),
+    summary = summarize(model, sol, settings, _ground_only(settings, opts["backend"], sol.held),
                         opts.get("argv"))  # fmt: skip
     summary["wall_seconds"] = time.perf_counter() - start
     tab = hybrid_output.table(model, sol.run)

@@ -154,13 +154,19 @@ def test_bad_settings_are_refused_in_one_line(extra, message, tmp_path, capsys) 
 
 
 def test_command_line_writes_a_replayable_optimum(tmp_path, capsys) -> None:
-    """solve --jumps writes simulate's keys and a trajectory.csv with a phase column that
-    pumptrack.simulate --u replays to the same time."""
+    """solve --jumps prints a progress line per iteration of every round (not --quiet), and
+    writes simulate's keys and a trajectory.csv with a phase column that pumptrack.simulate --u
+    replays to the same time."""
     out = tmp_path / "opt"
-    argv = ["--scenario", "roller-benchmark", "--jumps", "--N", "100", "--quiet",
-            "--no-figures", "--out", str(out)]  # fmt: skip
+    argv = ["--scenario", "roller-benchmark", "--jumps", "--N", "100", "--no-figures",
+            "--out", str(out)]  # fmt: skip
     assert solve.main(argv) == 0
     summary = json.loads((out / "summary.json").read_text())
+    lines = [x for x in capsys.readouterr().out.splitlines() if x.startswith("iter ")]
+    rounds = [r for c in summary["sequences"] for r in c["rounds"]]
+    assert sum(x.split()[1] == "0" for x in lines) == len(rounds)  # each round from its start
+    assert len(lines) >= sum(r["iterations"] + 1 for r in rounds)  # restoration's lines too
+    assert all(" defect " in x and " violation " in x for x in lines)
     assert {"phases", "events", "T", "time_to_target", "sequences", "ground_only"} <= set(summary)
     assert summary["phases"][-1]["t1"] == pytest.approx(summary["T"], abs=1e-12)
     assert (out / "ride.html").stat().st_size > 100_000  # the viewer, plotly inlined
