@@ -1,9 +1,10 @@
 """Minimum time with jumps: the phase sequence updated until the optimum and its replay agree.
 
 1. A start gives the first sequence and the initial guess (:mod:`pumptrack.jump_starts`):
-   the passive ride with its lift-offs (ground, flight, ground, ...), the passive ride held on
-   the ground (one ground phase: the optimum that never flies) and the ground-only optimum with
-   its N = 0 arcs as flights at gap = 0.
+   the passive ride with its lift-offs (ground, flight, ground, ...), the ground-only optimum
+   (one ground phase: the optimum that never flies) and that optimum with its N = 0 arcs as
+   flights at gap = 0. The passive start's loop runs beside the others, on the other core
+   when one is idle (:class:`pumptrack.parallel.Beside`); its lines follow theirs.
 2. The multi-phase NLP over that sequence is solved (:mod:`pumptrack.multiphase`).
 3. The optimal u is replayed through the event-driven simulator with its step no shorter than
    the optimum's, so that it takes exactly the optimum's RK4 steps (it never steps across a
@@ -24,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from pumptrack import path_constraints
+from pumptrack import parallel, path_constraints, stop
 from pumptrack.dynamics import Backend
 from pumptrack.event_rollout import (
     GROUND,
@@ -141,9 +142,13 @@ def _balanced(plan: PhasePlan, spread: PhasePlan) -> bool:
                for a, b in zip(plan.intervals, spread.intervals, strict=True))  # fmt: skip
 
 
+#: A sequence loop's outcome: its last result, that result's replay, its rounds, consistent.
+Loop = tuple[JumpResult, HybridRun, list[Round], bool]
+
+
 def _iterate(settings: OcpSettings, model: HybridModel, fns: PhaseFunctions, start: Start,
              say: Callable[[str], None], progress: Callable[[str], None] | None,
-             max_rounds: int) -> tuple[JumpResult, HybridRun, list[Round], bool]:  # fmt: skip
+             max_rounds: int) -> Loop:  # fmt: skip
     """The sequence loop from one start: (last result, its replay, rounds, consistent)."""
     rounds: list[Round] = []
     plan, guess, options = start.plan, start.guess, start.options
@@ -185,12 +190,25 @@ def solve_with_jumps(
     todo = starts(model, settings, held)
     passive = todo[0].run
     assert passive is not None
+
+    def loop(start: Start, here: bool) -> tuple[list[str], Loop]:
+        """The sequence loop from a start, printing as it goes (here) or keeping its lines."""
+        lines: list[str] = []
+        tell = say if here else lines.append
+        tell(f"pumptrack: sequence from the {start.name} start")
+        return lines, _iterate(settings, model, fns, start, tell, progress if here else None,
+                               max_rounds)  # fmt: skip
+
+    # the passive start beside the others, on the other core when one is idle
+    side = parallel.Beside(lambda here: loop(todo[0], here))
+    loops = {s.name: loop(s, True)[1] for s in todo[1:]}
+    lines, loops[todo[0].name] = side.result(lambda: stop.REQUEST.now() is not None)
+    for line in lines:
+        say(line)
     best: JumpSolution | None = None
     candidates = []
     for start in todo:
-        say(f"pumptrack: sequence from the {start.name} start")
-        result, again, rounds, consistent = _iterate(settings, model, fns, start, say,
-                                                     progress, max_rounds)  # fmt: skip
+        result, again, rounds, consistent = loops[start.name]
         found = JumpSolution(result, as_run(model, result), again, passive, rounds,
                              consistent, start.name)  # fmt: skip
         candidates.append(found)

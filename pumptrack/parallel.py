@@ -10,6 +10,11 @@ runnable tasks (``/proc/loadavg``), not the load average, which lags by a minute
 busy minute it would keep the workers away from cores that are idle again. The jobs run here
 too where fork is unavailable (Windows, macOS's default). ``PUMPTRACK_JOBS=N`` sets the
 number of workers.
+
+:class:`Beside` runs one job in a forked worker while this process goes on with its own (two
+solves on two cores): the worker keeps this process's signal handlers, so that Ctrl-C stops
+its solve as it stops this one, and a stop this process alone is asked for (SIGTERM, a time
+limit) is passed on to it as SIGINT.
 """
 
 from __future__ import annotations
@@ -20,8 +25,9 @@ import os
 import signal
 import sys
 from collections.abc import Callable
+from multiprocessing.connection import Connection
 from pathlib import Path
-from typing import TypeVar
+from typing import Generic, TypeVar
 
 T = TypeVar("T")
 _JOB: Callable | None = None  #: the function the forked workers run (inherited, not pickled)
@@ -84,3 +90,58 @@ def run(job: Callable[[int], T], count: int, processes: int | None = None) -> li
     finally:
         gc.unfreeze()
         _JOB = None
+
+
+def _send(job: Callable[[bool], T], pipe: Connection) -> None:
+    """A Beside worker: the job's result, or the exception it raised, through the pipe."""
+    try:
+        pipe.send((True, job(False)))
+    except BaseException as exc:  # noqa: BLE001 - the parent raises it again
+        pipe.send((False, exc))
+    finally:
+        pipe.close()
+
+
+class Beside(Generic[T]):
+    """``job(here)`` in a forked worker from now on when a second core is idle (module
+    docstring), else when :meth:`result` asks for it, here; ``here`` tells the job which (in
+    this process it may print as it goes, in a worker its lines would cut into this one's)."""
+
+    #: how often [s] :meth:`result` looks for the worker's answer and for a stop to pass on
+    POLL = 0.1
+
+    def __init__(self, job: Callable[[bool], T]) -> None:
+        self.job = job
+        self.process: multiprocessing.process.BaseProcess | None = None
+        if workers() < 2 or sys.platform != "linux":
+            return
+        context = multiprocessing.get_context("fork")
+        self.pipe, sending = context.Pipe(duplex=False)
+        gc.freeze()  # as run(): the worker copies none of this process's objects to collect
+        try:
+            self.process = context.Process(target=_send, args=(job, sending), daemon=True)
+            self.process.start()
+        finally:
+            gc.unfreeze()
+        sending.close()
+
+    def result(self, stop: Callable[[], bool] = lambda: False) -> T:
+        """The job's result (its exception raised here); while waiting, SIGINT to the worker
+        once ``stop()`` is true."""
+        if self.process is None:
+            return self.job(True)
+        told = False
+        while not self.pipe.poll(self.POLL):
+            if stop() and not told and self.process.pid is not None:
+                os.kill(self.process.pid, signal.SIGINT)
+                told = True
+        try:
+            ok, value = self.pipe.recv()
+        except EOFError:  # killed before it answered
+            self.process.join()
+            code = self.process.exitcode
+            raise RuntimeError(f"a worker ended with no answer (exit {code})") from None
+        self.process.join()
+        if not ok:
+            raise value
+        return value

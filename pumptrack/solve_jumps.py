@@ -163,7 +163,7 @@ def table(summary: dict) -> str:
             for c in summary["sequences"]
         ),
         f"passive: {summary['passive']['time_to_target']:.6f} s; ground only, held down: "
-        f"{_t(g['no_lift_off']['T'])}; ground pulling: {_t(g['ground_pulls']['T'])}",
+        f"{_ground(g['no_lift_off'])}; ground pulling: {_ground(g['ground_pulls'])}",
         "replay through the simulator: T differs by "
         f"{_t(summary['replay']['time_difference_s'], '.2e', 'n/a (no arrival)')}",
         f"IPOPT {o['status']} in {o['iterations']} iterations, {o['solve_seconds']:.2f} s "
@@ -173,8 +173,13 @@ def table(summary: dict) -> str:
     return "\n".join(lines)
 
 
-def _t(v: float | None, form: str = ".6f", missing: str = "infeasible") -> str:
+def _t(v: float | None, form: str, missing: str) -> str:
     return missing if v is None else f"{v:{form}} s"
+
+
+def _ground(optimum: dict) -> str:
+    """A ground-only optimum's T, or the solver's status where it has none (e.g. interrupted)."""
+    return _t(optimum["T"], ".6f", f"none ({optimum['status']})")
 
 
 def report(summary: dict, figures: list[str]) -> str:

@@ -153,10 +153,11 @@ def test_bad_settings_are_refused_in_one_line(extra, message, tmp_path, capsys) 
     assert len(err.splitlines()) == 1 and message in err
 
 
-def test_command_line_writes_a_replayable_optimum(tmp_path, capsys) -> None:
-    """solve --jumps prints a progress line per iteration of every round (not --quiet), and
-    writes simulate's keys and a trajectory.csv with a phase column that pumptrack.simulate --u
-    replays to the same time."""
+def test_command_line_writes_a_replayable_optimum(tmp_path, capsys, monkeypatch) -> None:
+    """solve --jumps prints a progress line per iteration of every round (not --quiet; on one
+    core, where no start's loop runs in a worker), and writes simulate's keys and a
+    trajectory.csv with a phase column that pumptrack.simulate --u replays to the same time."""
+    monkeypatch.setenv("PUMPTRACK_JOBS", "1")
     out = tmp_path / "opt"
     argv = ["--scenario", "roller-benchmark", "--jumps", "--N", "100", "--no-figures",
             "--out", str(out)]  # fmt: skip
