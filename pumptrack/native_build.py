@@ -29,8 +29,10 @@ from pumptrack.sources import CSRC, GENERATED, native_sources
 
 MODULE_NAME = "_pumptrack_native"
 #: -fno-math-errno lets the compiler merge sin/cos pairs and inline sqrt; no fast-math, so
-#: results stay IEEE-exact and match the Python fallback to rounding.
-COMPILE_ARGS = ("-O3", "-fno-math-errno", "-std=c99", "-D_DEFAULT_SOURCE")
+#: results stay IEEE-exact and match the Python fallback to rounding. -g0 overrides Python's
+#: -g: debug information for generated code costs a fifth of the build (the model's C file
+#: 2.62 -> 2.02 s; a user track's first use 4.62 -> 3.99 s, median of 3) and helps no user.
+COMPILE_ARGS = ("-O3", "-g0", "-fno-math-errno", "-std=c99", "-D_DEFAULT_SOURCE")
 EXT_SUFFIX = sysconfig.get_config_var("EXT_SUFFIX") or ".so"
 
 
