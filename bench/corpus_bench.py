@@ -20,6 +20,7 @@ from __future__ import annotations
 import contextlib
 import io
 import json
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -150,6 +151,13 @@ def totals(rows: list[dict]) -> dict:
     return out
 
 
+def _said(run: dict) -> None:
+    """One line on stderr per run, as it ends (the corpus takes hours)."""
+    done = f"{run.get('iterations', '-')} iterations, {run['wall_seconds']:.1f} s"
+    print(f"corpus: {run['track']} {run['objective']} {run['model']}: {run['verdict']} "
+          f"({run['why']}), {done}", file=sys.stderr, flush=True)  # fmt: skip
+
+
 def corpus_bench(plan: Plan, tmp: Path, tracks: int | None = None,
                  objectives: tuple[str, ...] | None = None,
                  extra: tuple[str, ...] = ()) -> dict:  # fmt: skip
@@ -170,6 +178,8 @@ def corpus_bench(plan: Plan, tmp: Path, tracks: int | None = None,
                 wanted = model == "realistic" or OBJECTIVES[name].ideal
                 folder = tmp / "runs" / track.name / name / model
                 row[model] = run_one(track, name, model, folder, extra) if wanted else None
+                if row[model] is not None:
+                    _said(row[model])
             row["ratio"] = _ratio(row["realistic"], row["ideal"])
             rows.append(row)
     return {"tracks": len(chosen), "of": len(corpus), "objectives": list(names),

@@ -128,9 +128,9 @@ def from_run(name: str, run: HybridRun, settings: OcpSettings) -> Start:
 
 def held_down(settings: OcpSettings, backend: str) -> OcpResult:
     """pumptrack.ocp's ground-only optimum with N >= 0 (what ``--no-lift-off`` solves), with
-    IPOPT's monotone barrier, as the multi-phase NLP's (pumptrack.multiphase says why)."""
+    the multi-phase NLP's IPOPT options (nlp.JUMP_SEARCH says why)."""
     ground = settings.with_(solver="ipopt", min_normal_force=0.0)
-    built = nlp.build_nlp(ground, backend, solver_options={"ipopt": nlp.MONOTONE})
+    built = nlp.build_nlp(ground, backend, solver_options={"ipopt": nlp.JUMP_SEARCH})
     return ocp.solve(ground, backend, nlp=built)
 
 

@@ -38,7 +38,7 @@ from pumptrack import layout, path_constraints, stop
 from pumptrack.arrays import FloatArray, IntArray
 from pumptrack.event_rollout import FLIGHT, GROUND
 from pumptrack.limits import PathLimits
-from pumptrack.nlp import MONOTONE, Progress, balance_rows, call_solver, nlpsol_options
+from pumptrack.nlp import JUMP_SEARCH, Progress, balance_rows, call_solver, nlpsol_options
 from pumptrack.phase_functions import PhaseFunctions
 from pumptrack.problem import MIN_STEP, OcpSettings
 from pumptrack.shooting import DEFECT, END, PATH, Stages, stages
@@ -271,10 +271,8 @@ def build(
     cost = ca.MX(0)
     for ph in phases:
         cost += ph.T + settings.u_weight * ph.T / ph.st.n * ca.sumsqr(ph.st.U)
-    # IPOPT's monotone barrier update, also with limits (nlp.LIMITS_OPTIONS is the single-phase
-    # NLP's): with the adaptive one the roller benchmark's grip-limited flight found a T 14 us
-    # faster than the unlimited optimum, and with W' 100 J the search chose not to fly
-    ipopt = {**MONOTONE, **(options or {})}
+    # IPOPT's defaults, also with limits (nlp.JUMP_SEARCH says why)
+    ipopt = {**JUMP_SEARCH, **(options or {})}
     opts = nlpsol_options(settings.with_(solver="ipopt"), False, False, {"ipopt": ipopt})
     callback = Progress(w.shape[0], lbg, ubg, progress)  # lines if progress, and stops
     opts["iteration_callback"] = callback

@@ -64,11 +64,24 @@ WARM_START_OPTIONS = {
 #: 44 s), double 133 -> 79, rhythm-straight 82 -> 80, downhill-rollers 86 -> 83. The ideal
 #: problems (the paper's) keep IPOPT's default, and so do the distance objective (the README's
 #: club stadium, realistic, took 431 iterations with the adaptive update against 262; the
-#: oval's 84 against 98) and the jump search (its multi-phase NLP and its grazing start,
-#: MONOTONE; pumptrack.multiphase says why).
+#: oval's 84 against 98) and the jump search (JUMP_SEARCH).
 LIMITS_OPTIONS = {"mu_strategy": "adaptive"}
-#: IPOPT's default barrier update, for the NLPs that keep it with limits (the jump search's)
-MONOTONE = {"mu_strategy": "monotone"}
+#: MUMPS's fill-reducing ordering for IPOPT's KKT systems: QAMD (6) instead of MUMPS's own
+#: choice (7). The OCP's KKT matrix is banded along the horizon, where an approximate minimum
+#: degree order fills in less than the nested dissection the automatic choice takes. Measured
+#: (IPOPT seconds, default -> QAMD, one run each unless said; iterations and T or J equal unless
+#: said): realistic min-time on the rollers 4.78-4.95 -> 3.39 s (64 iterations), on the oval
+#: 15.5 -> 12.3 s (129 -> 134 iterations, T equal to 1e-9 s); the oval's realistic distance
+#: 9.23 -> 8.45 s (best of 3); the paper's problem 0.164 -> 0.133 s (best of 3, J equal to 15
+#: digits). AMD (0) came out alike, AMF (2) took the rollers 723 iterations.
+ORDERING = {"mumps_pivot_order": 6}
+#: IPOPT's defaults that the jump search's NLPs keep with limits (its multi-phase NLP and the
+#: ground-only optimum its starts are taken from): the monotone barrier update (with the
+#: adaptive one the roller benchmark's grip-limited flight found a T 14 us faster than the
+#: unlimited optimum, and with W' 100 J the search chose not to fly) and MUMPS's own ordering
+#: (with ORDERING's QAMD, CP 300 W and W' 100 J at N = 150, the grazing start ran out of its
+#: 500 iterations at T = 1.164708 s, where it finds 1.096832 s with two flights).
+JUMP_SEARCH = {"mu_strategy": "monotone", "mumps_pivot_order": 7}
 #: fatrop relaxes every bound by ``1e-8 max(1, |b|)`` (as IPOPT's bound_relax_factor, which fatrop
 #: does not expose), of the variables and of the inequality constraints: its bounds are tightened
 #: by that much so that its optimum keeps the bounds as given (IPOPT: honor_original_bounds).
@@ -191,6 +204,7 @@ def nlpsol_options(
             "hessian_approximation": settings.hessian,
             # IPOPT relaxes bounds by 1e-8 internally; report a point inside the real ones.
             "honor_original_bounds": "yes",
+            **ORDERING,
             **(LIMITS_OPTIONS if _adaptive(settings) and not warm_start else {}),
             **(WARM_START_OPTIONS if warm_start else {}),
         }
