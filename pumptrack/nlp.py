@@ -72,10 +72,12 @@ LIMITS_OPTIONS = {"mu_strategy": "adaptive"}
 #: (IPOPT seconds, default -> QAMD, one run each unless said; iterations and T or J equal unless
 #: said): realistic min-time on the rollers 4.78-4.95 -> 3.39 s (64 iterations), on the oval
 #: 15.5 -> 12.3 s (129 -> 134 iterations, T equal to 1e-9 s); the oval's realistic distance
-#: 9.23 -> 8.45 s (best of 3); the paper's problem 0.164 -> 0.133 s (best of 3, J equal to 15
-#: digits). AMD (0) came out alike, AMF (2) took the rollers 723 iterations. Not for a periodic
+#: 9.23 -> 8.45 s (best of 3); the paper's problem 0.164 -> 0.133 s (best of 3; not taken,
+#: below). AMD (0) came out alike, AMF (2) took the rollers 723 iterations. Not for a periodic
 #: lap, whose x_N = x_0 closes the band into a ring: with QAMD the oval's lap at 300 W took
 #: 3.2 s an iteration (143 iterations of its last solve in 458 s, against 52 s for the whole).
+#: Nor for the ideal problems: the paper's J moved in its 16th digit (-1610.7110852216767
+#: against its documented -1610.7110852216758), so, as LIMITS_OPTIONS, only with path limits.
 ORDERING = {"mumps_pivot_order": 6}
 #: IPOPT's defaults that the jump search's NLPs keep with limits (its multi-phase NLP and the
 #: ground-only optimum its starts are taken from): the monotone barrier update (with the
@@ -190,6 +192,11 @@ def _adaptive(settings: OcpSettings) -> bool:
     return settings.limits.active and settings.objective != "distance"
 
 
+def _ordered(settings: OcpSettings) -> bool:
+    """Whether IPOPT takes ORDERING: path limits, and not a periodic lap."""
+    return settings.limits.active and settings.objective != "periodic"
+
+
 def nlpsol_options(
     settings: OcpSettings, expand: bool, warm_start: bool, extra: dict | None
 ) -> dict:
@@ -206,7 +213,7 @@ def nlpsol_options(
             "hessian_approximation": settings.hessian,
             # IPOPT relaxes bounds by 1e-8 internally; report a point inside the real ones.
             "honor_original_bounds": "yes",
-            **(ORDERING if settings.objective != "periodic" else {}),
+            **(ORDERING if _ordered(settings) else {}),
             **(LIMITS_OPTIONS if _adaptive(settings) and not warm_start else {}),
             **(WARM_START_OPTIONS if warm_start else {}),
         }
