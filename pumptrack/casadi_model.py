@@ -75,9 +75,10 @@ def sx_rhs(params: Params, track: Track) -> ca.Function:
     return ca.Function("ode", [x, u], [ca.vertcat(*out)], ["x", "u"], ["xdot"])
 
 
-def _python_functions(params: Params, h: float, track: Track) -> ModelFunctions:
-    ode = sx_rhs(params, track)
-    x, u, dt = ca.SX.sym("x", layout.N_STATE), ca.SX.sym("u"), ca.SX.sym("dt")
+def sx_functions(ode: ca.Function, h: float) -> ModelFunctions:
+    """The step and the horizons (mapped steps) of an SX ODE ``(x, u) -> x'``, any sizes."""
+    x, u = ca.SX.sym("x", ode.size1_in(0)), ca.SX.sym("u", ode.size1_in(1))
+    dt = ca.SX.sym("dt")
     fixed = ca.Function(
         "step", [x, u], [rk4_step(lambda xx, uu: ode(xx, uu), x, u, h)], ["x", "u"], ["x_next"]
     )
@@ -90,6 +91,22 @@ def _python_functions(params: Params, h: float, track: Track) -> ModelFunctions:
         backend="python",
         h=h,
     )
+
+
+def sx_path_step(
+    ode: ca.Function, contact: Callable[[ca.SX, ca.SX], list], h: float, free: bool
+) -> ca.Function:
+    """(x, u[, dt]) -> Q[4 n_q] of an SX ODE: ``contact(w, u)``, the contact kernel's outputs
+    at a stage state w, read at layout.PATH_QUANTITIES on the four RK4 stages, stage-major."""
+    x, u = ca.SX.sym("x", ode.size1_in(0)), ca.SX.sym("u", ode.size1_in(1))
+    dt = ca.SX.sym("dt")
+    blocks = layout.KERNEL_OUTPUTS["contact"]
+    quantities = []
+    for w in stages(ode, x, u, dt if free else h)[0]:
+        cols = contact(w, u)
+        quantities += [cols[blocks[name][0]] for name in layout.PATH_QUANTITIES]
+    inputs, names = ([x, u, dt], ["x", "u", "dt"]) if free else ([x, u], ["x", "u"])
+    return ca.Function("path_step", inputs, [ca.vertcat(*quantities)], names, ["Q"])
 
 
 def external(name: str, lib: native.NativeLibrary | None) -> ca.Function:
@@ -199,19 +216,14 @@ def path_step(
             return ca.Function("path_step", [xm, um, dtm], [out], names, ["Q"])
         out = external("pt_path", lib)(xm, um, c)
         return ca.Function("path_step", [xm, um], [out], names, ["Q"])
-    ode = sx_rhs(params, track)
-    x, u, dt = ca.SX.sym("x", layout.N_STATE), ca.SX.sym("u"), ca.SX.sym("dt")
-    step = dt if free else h
-    p = params.as_array()
-    blocks = layout.KERNEL_OUTPUTS["contact"]
-    quantities = []
-    for w in stages(ode, x, u, step)[0]:
+    p = list(params.as_array())
+
+    def contact(w: ca.SX, u: ca.SX) -> list:
         z = [w[i] for i in range(layout.N_STATE)] + [u]
         jet = track.jet_ns(layout.KERNEL_JET_ORDER["contact"], w[0], ca)
-        cols = generated_module().contact(z, jet, list(p), ca)
-        quantities += [cols[blocks[name][0]] for name in layout.PATH_QUANTITIES]
-    inputs = [x, u, dt] if free else [x, u]
-    return ca.Function("path_step", inputs, [ca.vertcat(*quantities)], names, ["Q"])
+        return generated_module().contact(z, jet, p, ca)
+
+    return sx_path_step(sx_rhs(params, track), contact, h, free)
 
 
 def model_functions(
@@ -227,4 +239,4 @@ def model_functions(
         raise ValueError(f"step size h must be positive and finite, got {h!r} s")
     if dynamics.resolve_backend(backend, track) == "native":
         return _native_functions(params, h, track)
-    return _python_functions(params, h, track)
+    return sx_functions(sx_rhs(params, track), h)

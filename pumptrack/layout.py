@@ -3,7 +3,8 @@
 ``make derive`` emits these facts into ``generated/pumptrack_layout.h`` for the C sources; the
 Python code imports them from here. Nothing else spells out an index.
 
-- State ``x = (s, s', l, l')`` and the differentiated point ``z = (x, u)`` with ``u = l''``.
+- State ``x = (s, s', l, l')`` and the differentiated point ``z = (x, u)`` with ``u = l''``; a
+  free line's state ``(x, w, w', w'')`` and inputs ``(u, v)``, ``v = w'''`` (derivatives in s).
 - Physical parameters ``p = (m_b, m_r, g_grav, c_rr, CdA, rho)``: the model's, whatever the
   track; the last three are the losses (rolling resistance, air drag), zero-loss by default.
 - The geometric jet of a track at ``s``: the centreline ``c`` and the rider direction ``n`` with
@@ -32,6 +33,14 @@ N_Z = len(Z)
 ROW_ACC = 1
 #: Which entry of z the other (linear) rows of x' copy: s' = z[1], l' = z[3], l'' = z[4].
 RHS_COPIES: tuple[int, ...] = (1, -1, 3, 4)
+
+#: A free line's states after the ground's x: the line w(s) across the surface and its first
+#: two derivatives in s (pumptrack.line_model); its input after u: v = d^3 w / ds^3.
+LINE_STATE: tuple[str, ...] = ("w", "dw", "ddw")
+LINE_INPUT = "v"
+N_LINE_STATE = N_STATE + len(LINE_STATE)
+LINE_W = N_STATE  #: where w lies in a free line's state
+N_LINE_INPUT = 2
 
 PARAM_NAMES: tuple[str, ...] = ("m_b", "m_r", "g_grav", "c_rr", "CdA", "rho")
 N_PARAMS = len(PARAM_NAMES)

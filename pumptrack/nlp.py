@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import casadi as ca
@@ -40,9 +40,11 @@ from pumptrack import (
     stop,
 )
 from pumptrack.arrays import FloatArray, IntArray
-from pumptrack.casadi_model import model_functions, path_step
+from pumptrack.casadi_model import ModelFunctions, model_functions, path_step
 from pumptrack.guess import Guess
+from pumptrack.line_model import line_functions, line_path_step, on_path
 from pumptrack.problem import FAST_START, OcpSettings
+from pumptrack.tracks.surface_line import SurfaceLine, free_line
 from pumptrack.trajectory import Trajectory
 
 #: IPOPT options for a restart from a converged primal-dual point: start near the central path
@@ -167,9 +169,13 @@ class Nlp:
     callback: Progress | None = None
 
     def pack(self, guess: Guess) -> FloatArray:
-        """Decision vector w of a guess, with what its objective adds."""
+        """Decision vector w of a guess, with what its objective adds (on a free line, a guess
+        of the ground's states rides the file's path)."""
         objective = objective_of(self.settings)
         guess = objective.complete(guess, self.backend)
+        line = line_of(self.settings)
+        if line is not None:
+            guess = extend_guess(line, guess)
         p = objective.stage_parameters(guess)
         b = balance_guess(self.settings, guess, self.backend)
         return self.stages.pack(guess.x, guess.u, p, guess.aux, b)
@@ -182,7 +188,8 @@ class Nlp:
         return (*_tightened(self.lbw, self.ubw), *_tightened(self.lbg, self.ubg))
 
     def unpack(self, w: FloatArray) -> tuple[FloatArray, FloatArray, float]:
-        """States (N+1, 4), inputs (N,) and the horizon T [s] of a decision vector."""
+        """States (N+1, 4), inputs (N,) and the horizon T [s] of a decision vector (a free
+        line: (N+1, 7) and (N, 2))."""
         x, u, p = self.stages.unpack(w)
         return x, u, float(p[0]) if p.size else self.settings.T
 
@@ -232,14 +239,55 @@ def nlpsol_options(
     return opts
 
 
+def line_of(settings: OcpSettings) -> SurfaceLine | None:
+    """The free line of the settings, or None on the file's path."""
+    return free_line(settings.track) if settings.line == "free" else None
+
+
+def extend_guess(line: SurfaceLine, guess: Guess) -> Guess:
+    """A guess of the ground's states and input on a free line: the line the file's path, v its
+    third derivative at each interval's start (within the jerk bound)."""
+    if guess.x.shape[1] == layout.N_LINE_STATE:
+        return guess
+    v = np.clip(line.path(guess.x[:-1, 0])[:, 3], -line.jerk, line.jerk)
+    return replace(guess, x=on_path(line, guess.x), u=np.column_stack([guess.u, v]))
+
+
+def _model(settings: OcpSettings, backend: str) -> tuple[ModelFunctions, Callable[[bool], Any]]:
+    """The model's functions and, by free time, its path step: the ground's or a free line's."""
+    params, h, line = settings.params, settings.h, line_of(settings)
+    if line is None:
+        return model_functions(params, h, backend, settings.track), lambda free: path_step(
+            params, h, backend, settings.track, free=free
+        )
+    return line_functions(params, h, line), lambda free: line_path_step(params, h, line, free)
+
+
 def _bounds(settings: OcpSettings, objective: objectives.Objective, st: shooting.Stages):
-    """Bounds of the decision vector: l and u bounds, the fixed start, the parameters'."""
-    n = settings.N
-    lbx = np.full((n + 1, layout.N_STATE), -np.inf)
-    ubx = np.full((n + 1, layout.N_STATE), np.inf)
+    """Bounds of the decision vector: l and u bounds, the fixed start, the parameters'; on a
+    free line the strip, the line's jerk and s' >= 0 (the line is a curve w(s) only while the
+    bike rolls forward), its start the file's path's w and w' (the same point and velocity as
+    the fixed line's start)."""
+    n, nx = settings.N, st.X.shape[0]
+    lbx, ubx = np.full((n + 1, nx), -np.inf), np.full((n + 1, nx), np.inf)
     lbx[:, layout.STATE_L], ubx[:, layout.STATE_L] = settings.l_bounds
-    fixed = np.array(objective.fixed_start())
-    lbx[0, fixed] = ubx[0, fixed] = np.array(settings.initial_state)[fixed]
+    fixed = np.zeros(nx, bool)
+    fixed[: layout.N_STATE] = objective.fixed_start()
+    start = np.zeros(nx)
+    start[: layout.N_STATE] = settings.initial_state
+    lbx[0, fixed] = ubx[0, fixed] = start[fixed]
+    lbu, ubu = (
+        np.full((n, st.U.shape[0]), settings.u_bounds[0]),
+        np.full((n, st.U.shape[0]), settings.u_bounds[1]),
+    )
+    line = line_of(settings)
+    if line is not None:  # the start's point and velocity those of the file's path
+        lbx[:, layout.LINE_W], ubx[:, layout.LINE_W] = line.strip
+        entry = line.path(np.array([settings.initial_state[0]]))[0, :2]
+        w = slice(layout.LINE_W, layout.LINE_W + 2)
+        lbx[0, w] = ubx[0, w] = entry
+        lbx[1:, 1] = np.maximum(lbx[1:, 1], 0.0)
+        lbu[:, 1], ubu[:, 1] = -line.jerk, line.jerk
     lbp, ubp = objective.parameter_bounds()
     lba, uba = (np.tile(b, (n, 1)) for b in objective.auxiliary_bounds())
     lbb = ubb = None
@@ -249,8 +297,8 @@ def _bounds(settings: OcpSettings, objective: objectives.Objective, st: shooting
         lbb[0] = ubb[0] = 1.0
         if settings.objective == "periodic":
             lbb[0] = 0.0
-    lbw = st.pack(lbx, np.full(n, settings.u_bounds[0]), lbp, lba, lbb)
-    ubw = st.pack(ubx, np.full(n, settings.u_bounds[1]), ubp, uba, ubb)
+    lbw = st.pack(lbx, lbu.reshape(st.index_u.shape), lbp, lba, lbb)
+    ubw = st.pack(ubx, ubu.reshape(st.index_u.shape), ubp, uba, ubb)
     return lbw, ubw
 
 
@@ -289,7 +337,9 @@ def balance_guess(settings: OcpSettings, guess: Guess, backend: str) -> FloatArr
     T = guess.T if guess.T is not None else settings.T
     h = T / settings.N
     t = h * np.arange(settings.N + 1, dtype=np.float64)
-    d = derived.evaluate(t, guess.x, guess.u, h, settings.params, settings.track, backend)
+    x, u = guess.x[:, : layout.N_STATE], guess.u if guess.u.ndim == 1 else guess.u[:, 0]
+    # on a free line, as on the file's path: a guess of the balance only
+    d = derived.evaluate(t, x, u, h, settings.params, settings.track, backend)
     w = fatigue.balance(d.stage_contact.power_link, h, limits.critical_power, limits.w_prime)
     return np.clip(w / limits.w_prime, 0.0, 1.0)[:, None]
 
@@ -331,11 +381,13 @@ def build_nlp(
     if overrides:
         settings = settings.with_(**overrides)
     start = time.perf_counter()
-    model = model_functions(settings.params, settings.h, backend, settings.track)
+    model, path_of = _model(settings, backend)
     objective = objective_of(settings)
     n = settings.N
     n_b = 1 if settings.limits.fatigue else 0
-    st = shooting.stages(n, objective.n_p, settings.solver == "fatrop", objective.n_a, n_b=n_b)
+    nx, nu = model.ode.size1_in(0), model.ode.size1_in(1)
+    stagewise = settings.solver == "fatrop"
+    st = shooting.stages(n, objective.n_p, stagewise, objective.n_a, nx=nx, n_b=n_b, nu=nu)
     steps = objective.steps(st)
     if steps is None:
         x_next = model.horizon(n)(st.X[:, :n], st.U)
@@ -343,8 +395,7 @@ def build_nlp(
         x_next = model.horizon_dt(n)(st.X[:, :n], st.U, steps)
     quantities = None
     if settings.limits.active or objective.needs_path:
-        free = steps is not None
-        path = path_step(settings.params, settings.h, backend, settings.track, free=free)
+        path = path_of(steps is not None)
         quantities = path_constraints.stage_quantities(path, st.X, st.U, steps)
     limits: list[tuple[Any, ...]] = [*path_constraints.limit_rows(settings.limits, quantities)]
     if quantities is not None:

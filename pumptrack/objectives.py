@@ -68,8 +68,8 @@ class Objective:
         """The paper's J: trapezoidal in the states, exact in u."""
         s = self.settings
         n = st.n
-        q = ca.DM(s.q)
-        X, U = st.X, st.U
+        X, U = st.X, st.u_rider
+        q = ca.DM([*s.q, *[0.0] * (X.shape[0] - len(s.q))])  # a free line's states weigh nothing
         return s.h * (ca.sum2(ca.mtimes(q.T, (X[:, :n] + X[:, 1:]) / 2)) + ca.sumsqr(U))
 
     def end(self, st: Stages) -> tuple[ca.MX, FloatArray, FloatArray] | None:
@@ -98,7 +98,7 @@ class FreeTime(Objective):
     def cost(self, st: Stages) -> ca.MX:
         """T + w_u h sum_k u_k^2."""
         h = self.steps(st)
-        return st.P[0, 0] + self.settings.u_weight * ca.sum2(h * st.U**2)
+        return st.P[0, 0] + self.settings.u_weight * ca.sum2(h * st.u_rider**2)
 
     def end(self, st: Stages) -> tuple[ca.MX, FloatArray, FloatArray]:
         target = np.array([self.settings.target])

@@ -33,6 +33,11 @@ MIN_STEP = 1e-4
 HESSIAN_MODES = ("exact", "limited-memory")
 OBJECTIVES = KINDS
 SOLVERS = ("ipopt", "fatrop")
+#: The line the bike rides: the track file's path, or one chosen across a surface track's
+#: ``line_strip`` (:mod:`pumptrack.line_model`).
+LINES = ("fixed", "free")
+#: The objectives a free line takes so far (a periodic lap would need the line periodic too).
+FREE_LINE_OBJECTIVES = ("distance", "min-time", "laps")
 #: The solver each objective uses unless told: the faster where both reach the same optimum
 #: (measured: README, "Solvers"). distance keeps IPOPT: fatrop's is the same optimum to 4e-11
 #: but not to the last digit of the paper's documented -1610.7110852216758.
@@ -140,6 +145,7 @@ class OcpSettings:
     #: [W], or the least positive link work that holds a steady lap of lap_time [s]
     power: float | None = None
     lap_time: float | None = None
+    line: str = "fixed"  #: one of LINES
 
     def __post_init__(self) -> None:
         defaults = {**FALLBACK, **self.track.defaults_raw()}
@@ -188,6 +194,7 @@ class OcpSettings:
         for name in LIMIT_FIELDS:
             object.__setattr__(self, name, getattr(limits, name))
         self._check_objective()
+        self._check_line()
         self._check_solver()
         tol = self.tol
         if tol is None:  # after the solver: fatrop's fast start has its own
@@ -277,8 +284,28 @@ class OcpSettings:
             )
         object.__setattr__(self, "target", float(target))
 
+    def _check_line(self) -> None:
+        """A free line: a surface track with a strip, an objective that takes one, IPOPT."""
+        if self.line not in LINES:
+            raise ValueError(f"line must be one of {LINES}, got {self.line!r}")
+        if self.line == "fixed":
+            return
+        spec = self.track.spec
+        if spec.geometry != "surface" or spec.line_strip is None:
+            raise ValueError(
+                f"--line free needs a surface track with a line_strip; '{self.track.name}' "
+                + ("has none" if spec.geometry == "surface" else f"is a {spec.geometry} track")
+            )
+        if self.objective not in FREE_LINE_OBJECTIVES:
+            raise ValueError(f"--line free takes the objectives {', '.join(FREE_LINE_OBJECTIVES)}, "
+                             f"not {self.objective}")  # fmt: skip
+        if self.solver == "fatrop":
+            raise ValueError("--line free is solved by IPOPT: give --solver ipopt or none")
+
     def _check_solver(self) -> None:
         solver = DEFAULT_SOLVER[self.objective] if self.solver is None else self.solver
+        if self.line == "free":
+            solver = "ipopt"
         if self.solver is None and (self.grip is not None or self.w_prime is not None):
             # fatrop solves these too, in more iterations for no less time (measured, realistic
             # min-time: rollers 217 against IPOPT's 116 iterations with its monotone barrier,

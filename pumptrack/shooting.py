@@ -47,11 +47,11 @@ class Stages:
     stagewise: bool  #: fatrop's order (see the module docstring)
     w: ca.MX  #: the decision vector
     X: ca.MX  #: states, 4 x (N+1)
-    U: ca.MX  #: inputs, 1 x N
+    U: ca.MX  #: inputs, nu x N (a free line: u and v)
     A: ca.MX  #: auxiliary controls, n_a x N
     P: ca.MX  #: the parameters at each stage, n_p x (N+1) (IPOPT: one p repeated)
     index_x: IntArray  #: (N+1, 4) positions of the states in w
-    index_u: IntArray  #: (N,) positions of the inputs
+    index_u: IntArray  #: (N,) positions of the inputs ((N, nu) with more than one)
     index_a: IntArray  #: (N, n_a) positions of the auxiliary controls
     index_p: IntArray  #: (N+1, n_p) positions of the parameters (all the same for IPOPT)
     p: ca.MX | None = None  #: IPOPT's one parameter vector (n_p,); None: fatrop's, per stage
@@ -60,6 +60,11 @@ class Stages:
     #: fatrop's: each stage's after its parameters
     B: ca.MX | None = None
     index_b: IntArray | None = None  #: (N+1, n_b) positions of the balances
+
+    @property
+    def u_rider(self) -> ca.MX:
+        """The rider's input u = l'' (1 x N): U itself, or its first row on a free line."""
+        return self.U if self.U.shape[0] == 1 else self.U[0, :]
 
     def constraints(
         self,
@@ -137,38 +142,53 @@ class Stages:
 
 
 def stages(
-    n: int, n_p: int, stagewise: bool, n_a: int = 0, nx: int = NX, name: str = "", n_b: int = 0
+    n: int,
+    n_p: int,
+    stagewise: bool,
+    n_a: int = 0,
+    nx: int = NX,
+    name: str = "",
+    n_b: int = 0,
+    nu: int = 1,
 ) -> Stages:
     """The NLP's symbols for N = n intervals, n_p stage parameters and n_a auxiliary controls
-    per interval in the chosen order; ``nx`` states (IPOPT's order: a flight phase has 6), the
-    symbols' names suffixed with ``name`` (a phase's number); n_b balances (IPOPT's order)."""
+    per interval in the chosen order; ``nx`` states and ``nu`` inputs (IPOPT's order: a flight
+    phase has 6 states, a free line 7 and 2 inputs), the symbols' names suffixed with ``name``
+    (a phase's number); n_b balances (IPOPT's order)."""
     if not stagewise:
-        X, U = ca.MX.sym(f"X{name}", nx, n + 1), ca.MX.sym(f"U{name}", 1, n)
+        X, U = ca.MX.sym(f"X{name}", nx, n + 1), ca.MX.sym(f"U{name}", nu, n)
         p = ca.MX.sym(f"p{name}", n_p)
         A = ca.MX.sym(f"A{name}", n_a, n)
         B = ca.MX.sym(f"B{name}", n_b, n + 1)
-        size = nx * (n + 1) + n + n * n_a + n_p
+        inputs = nx * (n + 1) + np.arange(n * nu).reshape(n, nu)
+        size = nx * (n + 1) + n * nu + n * n_a + n_p
         return Stages(
             n=n,
             n_p=n_p,
             n_a=n_a,
             stagewise=False,
-            w=ca.vertcat(ca.vec(X), ca.vec(U), *([ca.vec(A)] if n_a else []), p,
-                         *([ca.vec(B)] if n_b else [])),  # fmt: skip
+            w=ca.vertcat(
+                ca.vec(X),
+                ca.vec(U),
+                *([ca.vec(A)] if n_a else []),
+                p,
+                *([ca.vec(B)] if n_b else []),
+            ),  # fmt: skip
             X=X,
             U=U,
             A=A,
             P=ca.repmat(p, 1, n + 1),
             index_x=np.arange(nx * (n + 1)).reshape(n + 1, nx),
-            index_u=nx * (n + 1) + np.arange(n),
-            index_a=nx * (n + 1) + n + np.arange(n * n_a).reshape(n, n_a),
-            index_p=np.tile(nx * (n + 1) + n + n * n_a + np.arange(n_p), (n + 1, 1)),
+            index_u=inputs[:, 0] if nu == 1 else inputs,
+            index_a=nx * (n + 1) + n * nu + np.arange(n * n_a).reshape(n, n_a),
+            index_p=np.tile(nx * (n + 1) + n * nu + n * n_a + np.arange(n_p), (n + 1, 1)),
             p=p,
             B=B,
             index_b=size + np.arange(n_b * (n + 1)).reshape(n + 1, n_b),
         )
-    if nx != NX:
-        raise ValueError(f"fatrop's stage order holds the ground's {NX} states, not {nx}")
+    if (nx, nu) != (NX, 1):
+        raise ValueError(f"fatrop's stage order holds the ground's {NX} states and one input, "
+                         f"not {nx} and {nu}")  # fmt: skip
     carried = NX + n_p + n_b  # what a stage hands to the next: x_k, p_k, b_k
     width = carried + 1 + n_a  # one stage: x_k, p_k, b_k, u_k, a_k
     Z, last = ca.MX.sym("Z", width, n), ca.MX.sym("z_N", carried)

@@ -7,6 +7,9 @@ Keys (see the README for a worked file):
 - One geometry: ``surface = [x, y, z]`` in (s, ``surface_coordinate``) with ``path = "w(s)"``;
   or ``centreline = [x, y, z]`` in s with ``bank = "beta(s)"`` [rad]; or ``samples = "file.csv"``
   (columns ``s,x,y,z`` and optionally ``bank`` or ``nx,ny,nz``) with ``harmonics``.
+- ``line_strip = [w_min, w_max]`` and ``line_jerk`` (a surface only): the strip of the surface
+  coordinate a free line (``--line free``) may use, and the bound on |d^3 w / ds^3| of the line
+  w(s) (:mod:`pumptrack.tracks.surface_line`).
 - ``rider``: "normal" (default), "vertical", "samples" (the CSV's nx,ny,nz) or three expressions.
   ``flip_normal`` reverses the surface normal, which otherwise points up at the start.
 - ``[parameters]`` (numbers, overridable at run time), ``[units]``, ``[definitions]`` (named
@@ -47,7 +50,7 @@ MODELS = ("realistic", "ideal")
 KEYS = (
     "name", "description", "coordinate", "closed", "lap", "length", *GEOMETRIES,
     "surface_coordinate", "path", "bank", "harmonics", "rider", "flip_normal",
-    "parameters", "units", "definitions", "defaults",
+    "line_strip", "line_jerk", "parameters", "units", "definitions", "defaults",
 )  # fmt: skip
 
 
@@ -79,6 +82,10 @@ class TrackSpec:
     units: dict[str, str]
     definitions: dict[str, str]
     defaults: dict[str, Any]
+    #: a free line's strip [w_min, w_max] in the surface coordinate, and the bound on
+    #: |d^3 w / ds^3| (``--line free``; None: the file leaves no line free)
+    line_strip: tuple[str, str] | None
+    line_jerk: str | None
     digest: str = field(repr=False)  #: SHA-256 of the file's data (and of its samples file)
 
     def where(self, key: str) -> str:
@@ -96,8 +103,9 @@ def start_speed(value: Any, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise TrackError(f"{where}: the start speed must be a number [m/s], got {value!r}")
     if not (math.isfinite(value) and value > 0):
-        raise TrackError(f"{where}: the start speed must be positive and finite [m/s], "
-                         f"got {value!r}")
+        raise TrackError(
+            f"{where}: the start speed must be positive and finite [m/s], got {value!r}"
+        )
     return float(value)
 
 
@@ -128,6 +136,25 @@ def _triple(data: dict, key: str, source: str) -> tuple[str, str, str] | None:
         raise _fail(source, key, "must be a list of three expressions [x, y, z]")
     items = [_expression({key: v}, key, source) for v in value]
     return (items[0], items[1], items[2])  # type: ignore[return-value]
+
+
+def _strip(data: dict, source: str, geometry: str) -> tuple[tuple[str, str] | None, str | None]:
+    """``line_strip`` (two expressions) and ``line_jerk`` (one): both or neither, on a surface."""
+    present = [k for k in ("line_strip", "line_jerk") if k in data]
+    if not present:
+        return None, None
+    if geometry != "surface":
+        raise _fail(source, present[0], "applies to a surface geometry only")
+    if len(present) == 1:
+        other = "line_jerk" if present[0] == "line_strip" else "line_strip"
+        raise _fail(source, other, f"is required with {present[0]}")
+    value = data["line_strip"]
+    if not (isinstance(value, list) and len(value) == 2):
+        raise _fail(source, "line_strip", "must be a list of two expressions [w_min, w_max]")
+    lo, hi = (_expression({"line_strip": v}, "line_strip", source) for v in value)
+    jerk = _expression(data, "line_jerk", source)
+    assert lo is not None and hi is not None and jerk is not None  # present, TOML has no null
+    return (lo, hi), jerk
 
 
 def _identifier(name: object, source: str, key: str) -> str:
@@ -289,6 +316,7 @@ def read(path: Path, source: str | None = None) -> TrackSpec:
         raise _fail(source, "defaults.surface", f"must be one of {surfaces}")
     if defaults.get("model", MODELS[0]) not in MODELS:
         raise _fail(source, "defaults.model", f"must be one of {', '.join(MODELS)}")
+    line_strip, line_jerk = _strip(data, source, geometry)
     digest = hashlib.sha256(json.dumps(data, sort_keys=True).encode() + b"\0" + extra).hexdigest()
     return TrackSpec(
         source=source,
@@ -311,5 +339,7 @@ def read(path: Path, source: str | None = None) -> TrackSpec:
         units=units,
         definitions=definitions,
         defaults=dict(defaults),
+        line_strip=line_strip,
+        line_jerk=line_jerk,
         digest=digest,
     )

@@ -72,14 +72,20 @@ class SymbolicTrack:
         return self._unit(self.normal, self.normal_composition)
 
 
-def _names(spec: TrackSpec) -> tuple[dict[str, sp.Expr], sp.Symbol, tuple[sp.Symbol, ...]]:
-    """Coordinate, parameters and (parsed, in order) definitions by name."""
+def _names(
+    spec: TrackSpec, free_line: bool = False
+) -> tuple[dict[str, sp.Expr], sp.Symbol, tuple[sp.Symbol, ...]]:
+    """Coordinate, parameters and (parsed, in order) definitions by name; with ``free_line``,
+    the definition that ``path`` names is the surface coordinate itself (the line is free)."""
     s = coordinate_symbol(spec.coordinate)
     params = tuple(parameter_symbol(p) for p in spec.parameters)
     names: dict[str, sp.Expr] = {spec.coordinate: s, **{p.name: p for p in params}}
     if spec.geometry == "surface":
         names[spec.surface_coordinate] = coordinate_symbol(spec.surface_coordinate)
     for key, text in spec.definitions.items():
+        if free_line and key == spec.path:
+            names[key] = coordinate_symbol(spec.surface_coordinate)
+            continue
         names[key] = parse(text, names, spec.where(f"definitions.{key}"))
     return names, s, params
 
@@ -135,6 +141,60 @@ def _raw(spec: TrackSpec, values: dict[str, float]) -> SymbolicTrack:
         rider = _vector(spec.rider, names, spec, "rider")  # type: ignore[arg-type]
         composition = "normalise"
     return SymbolicTrack(spec, s, params, c, rider, composition, extent, normal, normal_composition)
+
+
+@dataclass(frozen=True)
+class OffPath:
+    """A surface track off its path: the surface g(s, w), the rider part and the surface normal
+    part at (s, w), each in the coordinate, the surface coordinate and the parameters."""
+
+    s: sp.Symbol
+    w: sp.Symbol
+    params: tuple[sp.Symbol, ...]
+    g: sp.Matrix
+    rider: sp.Matrix  #: the rider direction, unit when ``rider_unit``, else to normalise
+    rider_unit: bool
+    normal: sp.Matrix  #: g_s x g_w signed as on the path (to normalise)
+
+
+def path_expression(spec: TrackSpec) -> sp.Expr:
+    """A surface track's path w(s), its definitions substituted."""
+    assert spec.path is not None
+    return parse(spec.path, _names(spec)[0], spec.where("path"))
+
+
+def off_path(spec: TrackSpec, values: dict[str, float]) -> OffPath:
+    """The surface track's geometry at any (s, w) of its surface (:class:`OffPath`).
+
+    Rider expressions that use the path must name it through the definition ``path`` names
+    (the paper's ``theta``): on a free line that name is the surface coordinate.
+    """
+    if spec.geometry != "surface":
+        raise TrackError(
+            f"{spec.source}: a free line needs a surface geometry, not {spec.geometry}"
+        )
+    assert spec.surface is not None and spec.path is not None
+    if isinstance(spec.rider, tuple) and spec.path not in spec.definitions:
+        raise TrackError(
+            f"{spec.where('path')}: with rider expressions a free line needs the path named by "
+            'a definition (path = "theta", [definitions] theta = ...)'
+        )
+    names, s, params = _names(spec, free_line=True)
+    w = coordinate_symbol(spec.surface_coordinate)
+    g = _vector(spec.surface, names, spec, "surface")
+    normal = g.diff(s).cross(g.diff(w))
+    on_path = path_expression(spec)
+    extent_key = "lap" if spec.closed else "length"
+    extent = parse(spec.extent, {p.name: p for p in params}, spec.where(extent_key))
+    normal = normal * _upward_sign(spec, normal.xreplace({w: on_path}), s, params, extent, values)
+    if spec.rider == "vertical":
+        rider, unit = sp.Matrix([0, 0, 1]), True
+    elif spec.rider == "normal":
+        rider, unit = normal, False
+    else:
+        rider = _vector(spec.rider, names, spec, "rider")  # type: ignore[arg-type]
+        unit = _is_unit(rider)
+    return OffPath(s, w, params, g, rider, unit, normal)
 
 
 def _numeric(expr: sp.Matrix, s: sp.Symbol, params: tuple, values: list[float], grid) -> FloatArray:

@@ -1,0 +1,144 @@
+"""A free line on a surface track: the line w(s) across the surface, its jet, the file's path.
+
+A ``surface`` track puts the bike on ``g(s, w(s))`` with the file's path ``w(s)``; a free line
+(``--line free``) lets the rider choose ``w(s)`` within the file's ``line_strip``. The line stays
+a curve on the surface, a function of s: its derivatives in s, ``w' = dw/ds`` and
+``w'' = d^2w/ds^2``, are states that ride along with s (:mod:`pumptrack.line_model`), and the
+mechanics see the line only through its jet, as they see any path. Along the line the jet's
+derivatives in s are total ones,
+
+    d/ds e(s, w, w', w'') = e_s + e_w w' + e_w' w'' + e_w'' w''',
+
+so ``c'' = g_ss + 2 g_sw w' + g_ww w'^2 + g_w w''`` needs the line to its second derivative: the
+jet to order 2 (the dynamics and the contact forces) is a function of (s, w, w', w''). The rider
+direction and the surface normal are those of the surface at (s, w) (the file's rider
+expressions with the path's definition read as w). CasADi differentiates the result: the
+free line has no native kernels.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from pumptrack import layout
+from pumptrack.arrays import FloatArray
+from pumptrack.tracks.expressions import FUNCTION_NAMES, evaluate
+from pumptrack.tracks.spec import TrackError
+from pumptrack.tracks.track import Track
+
+#: The jet order a free line provides: what the dynamics and the contact forces read.
+LINE_JET_ORDER = 2
+#: The file's path's derivatives the guess reads: w, w', w'' and w'''.
+PATH_ORDER = 3
+
+
+@dataclass(frozen=True)
+class SurfaceLine:
+    """A surface track's free line: the strip, the jerk bound and the geometry off the path."""
+
+    track: Track
+    strip: tuple[float, float]  #: [w_min, w_max] in the surface coordinate
+    jerk: float  #: the bound on |d^3 w / ds^3|
+    #: (s, w) -> (g, unit rider direction, unit surface normal), 9 x 1, SX
+    geometry: ca.Function
+    #: s -> (n, PATH_ORDER + 1): the file's path w(s) and its derivatives in s
+    path: Callable[[FloatArray], FloatArray]
+
+    @property
+    def coordinate(self) -> str:
+        """The name of the surface coordinate (e.g. theta's w)."""
+        return self.track.spec.surface_coordinate
+
+    def jet(self, s: ca.SX, w: ca.SX, dw: ca.SX, ddw: ca.SX) -> list:
+        """The jet (layout.N_JET entries) of the line at s, to order LINE_JET_ORDER with the
+        surface normal; the entries of higher orders are zeros, which no kernel of order
+        LINE_JET_ORDER reads (tested)."""
+        point = self.geometry(s, w)
+        parts = [point[0:3], point[3:6], point[6:9]]
+
+        def along(e: ca.SX) -> ca.SX:
+            return ca.jacobian(e, s) + ca.jacobian(e, w) * dw + ca.jacobian(e, dw) * ddw
+
+        jet = [ca.SX(0)] * layout.N_JET
+        starts = (layout.jet_c(0, 0), layout.jet_n(0, 0), layout.jet_nu(0, 0))
+        for part, start in zip(parts, starts, strict=True):
+            for k in range(LINE_JET_ORDER + 1):
+                for i in range(3):
+                    jet[start + 3 * k + i] = part[i]
+                if k < LINE_JET_ORDER:
+                    part = along(part)
+        return jet
+
+
+def _casadi_namespace() -> dict:
+    """The track expressions' functions as CasADi's, for sympy.lambdify."""
+    return {name: getattr(ca, name) for name in FUNCTION_NAMES}
+
+
+#: The free lines built so far, by track (file data and parameter values): a build derives
+#: with SymPy, and the transcription asks for the line several times.
+_LINES: dict[tuple[str, tuple[tuple[str, float], ...]], SurfaceLine] = {}
+
+
+def free_line(track: Track) -> SurfaceLine:
+    """The free line of a surface track with a ``line_strip`` (built once per track); TrackError
+    (one line) when the track has none or its strip or jerk bound is not a finite range."""
+    key = (track.spec.digest, track.values)
+    if key not in _LINES:
+        _LINES[key] = _build(track)
+    return _LINES[key]
+
+
+def _build(track: Track) -> SurfaceLine:
+    """The free line of :func:`free_line`, derived."""
+    import sympy as sp  # lazy: SymPy (0.3 s) only where a line is free
+
+    from pumptrack.tracks import symbolic  # lazy: it imports SymPy
+
+    spec = track.spec
+    if spec.line_strip is None or spec.line_jerk is None:
+        raise TrackError(
+            f"{spec.source}: a free line needs 'line_strip' and 'line_jerk' in the track file "
+            "(a surface track's strip of the surface coordinate and the bound on d^3w/ds^3)"
+        )
+    values = track.parameters
+    lo, hi = (evaluate(t, values, spec.where("line_strip")) for t in spec.line_strip)
+    jerk = evaluate(spec.line_jerk, values, spec.where("line_jerk"))
+    if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+        raise TrackError(
+            f"{spec.where('line_strip')}: must be [w_min, w_max] with w_min < w_max, "
+            f"got [{lo:g}, {hi:g}]"
+        )
+    if not (np.isfinite(jerk) and jerk > 0):
+        raise TrackError(f"{spec.where('line_jerk')}: must be positive and finite, got {jerk:g}")
+    off = symbolic.off_path(spec, values)
+    rider = off.rider if off.rider_unit else off.rider / sp.sqrt(off.rider.dot(off.rider))
+    normal = off.normal / sp.sqrt(off.normal.dot(off.normal))
+    exprs = [*off.g, *rider, *normal]
+    fn = sp.lambdify((off.s, off.w, off.params), exprs, modules=[_casadi_namespace(), "math"])
+    s, w = ca.SX.sym("s"), ca.SX.sym("w")
+    q = [values[p.name] for p in off.params]
+    geometry = ca.Function("line_geometry", [s, w], [ca.vertcat(*fn(s, w, q))], ["s", "w"], ["g"])
+    on_path = sp.sympify(symbolic.path_expression(spec))
+    derivatives = [on_path]
+    for _ in range(PATH_ORDER):
+        derivatives.append(derivatives[-1].diff(off.s))
+    path_fn = sp.lambdify((off.s, off.params), derivatives, "numpy")
+
+    def path(at: FloatArray) -> FloatArray:
+        at = np.asarray(at, float).reshape(-1)
+        cols = path_fn(at, q)
+        return np.stack([np.broadcast_to(np.asarray(c, float), at.shape) for c in cols], 1)
+
+    inside = path(np.linspace(0.0, track.extent, 257))[:, 0]
+    if np.any(inside < lo - 1e-12) or np.any(inside > hi + 1e-12):
+        spans = f"[{inside.min():g}, {inside.max():g}]"
+        raise TrackError(
+            f"{spec.where('line_strip')}: the file's own path leaves the strip [{lo:g}, {hi:g}] "
+            f"(it spans {spans})"
+        )
+    return SurfaceLine(track, (lo, hi), jerk, geometry, path)
