@@ -2,7 +2,7 @@
 PYTHON ?= $(if $(wildcard .venv/bin/python),.venv/bin/python,python3)
 SOLVE = $(PYTHON) -m pumptrack.solve --out results
 
-.PHONY: help derive check-appendix test solve figures report docs docs-periodic docs-rider docs-club api bench lint clean
+.PHONY: help derive check-appendix test solve figures report docs docs-periodic docs-rider docs-club docs-line api bench lint clean
 
 help:
 	@echo "make derive          derive the model, check Appendix A, regenerate pumptrack/generated/ and the survey track"
@@ -15,6 +15,7 @@ help:
 	@echo "make docs-periodic   only docs/tracks/oval/periodic/ (a steady lap of the oval at 150 W)"
 	@echo "make docs-rider      only docs/rider/pumping_rollers.png (ideal against realistic on the rollers)"
 	@echo "make docs-club       only docs/tracks/club/ (the README's tour: a stadium from a builder's numbers, ridden realistically, its guide)"
+	@echo "make docs-line       only docs/line/paper/ (the paper's problem with the line free across the torus)"
 	@echo "make api             the API reference from the docstrings (Sphinx) into build/api/"
 	@echo "make bench           benchmarks (python -m bench, a repository tool like derive/) into bench/results.json and bench/results.md, then the track corpus (hours) into bench/corpus.json and bench/corpus.md"
 	@echo "make lint            ruff, then mypy"
@@ -55,6 +56,7 @@ docs:
 	$(MAKE) docs-periodic
 	$(MAKE) docs-rider
 	$(MAKE) docs-club
+	$(MAKE) docs-line
 	$(PYTHON) -m pumptrack.simulate --scenario roller-benchmark --jumps --quiet --out docs/jumps
 	rm -f docs/jumps/*.svg docs/jumps/trajectory.csv
 	$(PYTHON) -m pumptrack.solve --scenario roller-benchmark --jumps --quiet --out docs/jumps/optimum
@@ -65,6 +67,13 @@ docs-rider:
 	$(PYTHON) -m pumptrack.solve --quiet --no-figures --track rollers --objective min-time --ideal --out build/rider/ideal
 	$(PYTHON) -m pumptrack.solve --quiet --no-figures --track rollers --objective min-time --out build/rider/realistic
 	$(PYTHON) -m pumptrack.compare build/rider/ideal build/rider/realistic --out docs/rider/pumping_rollers.png
+
+# The paper's problem with the line free across the torus (docs/api/guide/free-line.md); also
+# run alone.
+docs-line:
+	$(PYTHON) -m pumptrack.solve --quiet --line free --out docs/line/paper
+	rm -f docs/line/paper/*.svg docs/line/paper/trajectory.csv docs/line/paper/warm_start.json docs/line/paper/ride.html
+	$(PYTHON) -m pumptrack.report docs/line/paper
 
 # The README's tour: a club stadium from a builder's numbers, ridden by the realistic default
 # (docs/tracks/club/: the track file, its samples, the run's report, figures and guide); also

@@ -10,7 +10,7 @@ from typing import Any, NoReturn
 
 from pumptrack import loss_presets, options
 from pumptrack.params import PARAM_NAMES, Params
-from pumptrack.problem import HESSIAN_MODES, OBJECTIVES, SOLVERS
+from pumptrack.problem import HESSIAN_MODES, LINES, OBJECTIVES, SOLVERS
 from pumptrack.scenarios.registry import SCENARIOS
 from pumptrack.view.animation import FORMATS as ANIMATION_FORMATS
 
@@ -21,6 +21,7 @@ OPTIONS: tuple[options.Option, ...] = options.bind(
     scenario=tuple(sorted(SCENARIOS)),
     objective=OBJECTIVES,
     solver=SOLVERS,
+    line=LINES,
     hessian=HESSIAN_MODES,
     animate=ANIMATION_FORMATS,
 )

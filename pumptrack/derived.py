@@ -25,6 +25,7 @@ from pumptrack.integrator import STAGE_OFFSETS, STAGE_WEIGHTS, stages
 from pumptrack.params import Params
 from pumptrack.tracks import Track
 from pumptrack.tracks.arclength import arc_length
+from pumptrack.tracks.surface_line import SurfaceLine
 
 #: What riders deliver: elite BMX riders' peak pedalling power, 1539 +- 148 W over 50 m sprints
 #: (Rylands, Roberts, Cheetham, Baker, JEPonline 16(3):40-50, 2013, SRM power meter).
@@ -68,9 +69,14 @@ class Derived:
 
 
 def _stages(x: FloatArray, u: FloatArray, h: float, params, backend, track) -> FloatArray:
-    """States at the four RK4 stages of every interval, shape (N, 4, 4)."""
+    """States at the four RK4 stages of every interval, shape (N, 4, n_x)."""
     states, _ = stages(lambda w, uu: dynamics.rhs(w, uu, params, backend, track), x[:-1], u, h)
     return np.stack(states, axis=1)
+
+
+def _held(u: FloatArray) -> FloatArray:
+    """Inputs at the grid points: each interval's at its start, the last one's at the end."""
+    return np.concatenate([u, u[-1:]]) if u.size else np.zeros((1, *u.shape[1:]))
 
 
 def evaluate(
@@ -79,13 +85,15 @@ def evaluate(
     u: FloatArray,
     h: float,
     params: Params,
-    track: Track,
+    track: Track | SurfaceLine,
     backend: str = "native",
 ) -> Derived:
-    """The derived quantities of states x (N+1, 4) under inputs u (N,) with RK4 steps h."""
-    u_nodes = np.append(u, u[-1]) if u.size else np.zeros(1)
+    """The derived quantities of states x (N+1, 4) under inputs u (N,) with RK4 steps h; on a
+    free line (``track`` its SurfaceLine) x (N+1, 7) and u (N, 2), u_nodes the rider's."""
+    held = _held(u)
+    u_nodes = held if held.ndim == 1 else held[:, 0]
     kin = dynamics.kinematics(x, params, backend, track)
-    contact = dynamics.contact(x, u_nodes, params, backend, track)
+    contact = dynamics.contact(x, held, params, backend, track)
     stages = _stages(x, u, h, params, backend, track)
     n = u.shape[0]
     stage_u = np.repeat(u[:, None], 4, axis=1)

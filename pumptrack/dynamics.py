@@ -5,6 +5,10 @@ track's coordinate s, inputs ``u`` of shape ``(...)`` (l'' [m/s^2]) and a track 
 paper's), and evaluates either the native library (``backend="native"``, the default) or the
 generated Python kernels on NumPy (``backend="python"``). Without a working native library the
 native backend falls back to Python (said once on stderr).
+
+On a free line (``track`` a :class:`~pumptrack.tracks.surface_line.SurfaceLine`) the states are
+``(..., 7)`` with the line's (layout.LINE_STATE) and the inputs ``(..., 2)``, (u, v): the same
+kernels on the line's jet, in Python; ``rhs`` gives all seven rows (pumptrack.line_model).
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ from pumptrack.arrays import FloatArray
 from pumptrack.params import Params
 from pumptrack.sources import generated_module
 from pumptrack.tracks import Track, default
+from pumptrack.tracks.surface_line import SurfaceLine
 
 Backend = Literal["native", "python"]
 BACKENDS: tuple[str, ...] = ("native", "python")
@@ -73,9 +78,9 @@ def evaluate(
     k = module.KERNELS.index(kernel)
     geometry = track.native_geometry() if backend == "native" else None
     if geometry is None:
-        jet = track.jet(z[:, 0], layout.KERNEL_JET_ORDER[kernel], "python")
-        cols = module.__dict__[kernel](z.T, jet.T, p, np)
-        return np.stack([np.broadcast_to(c, z.shape[:1]) for c in cols], axis=1)
+        return _python_kernel(
+            kernel, z, track.jet(z[:, 0], layout.KERNEL_JET_ORDER[kernel], "python"), p
+        )
     lib, gid = geometry
     out = np.empty((z.shape[0], module.N_OUT[kernel]))
     ffi = lib.ffi
@@ -92,16 +97,45 @@ def evaluate(
     return out
 
 
+def _line_points(
+    x: ArrayLike, u: ArrayLike | None
+) -> tuple[FloatArray, FloatArray, FloatArray, tuple[int, ...]]:
+    """A free line's x (..., 7) and u (..., 2): z (n, 5), the line's points (n, 4) of
+    (s, w, w', w'') and v (n,), and the batch shape."""
+    x = np.asarray(x, dtype=float)
+    if x.ndim == 0 or x.shape[-1] != layout.N_LINE_STATE:
+        raise ValueError(f"x on a free line must have shape (..., 7), got {x.shape}")
+    batch = x.shape[:-1]
+    u_arr = np.zeros((*batch, 2)) if u is None else np.asarray(u, dtype=float)
+    if u_arr.shape != (*batch, layout.N_LINE_INPUT):
+        raise ValueError(
+            f"u on a free line must have shape {(*batch, 2)} (u, v), got {u_arr.shape}"
+        )
+    z, _ = _as_points(x[..., : layout.N_STATE], u_arr[..., 0])
+    w = layout.LINE_W
+    points = np.concatenate([x[..., :1], x[..., w : w + 3]], axis=-1).reshape(-1, 4)
+    return z, points, u_arr[..., 1].reshape(-1), batch
+
+
+def _python_kernel(kernel: str, z: FloatArray, jet: FloatArray, p: FloatArray) -> FloatArray:
+    """A generated Python kernel at points z (n, 5) with their jets (n, N_JET): (n, n_out)."""
+    cols = generated_module().__dict__[kernel](z.T, jet.T, p, np)
+    return np.stack([np.broadcast_to(c, z.shape[:1]) for c in cols], axis=1)
+
+
 def _run(
     kernel: str,
     x: ArrayLike,
     u: ArrayLike | None,
     params: Params | None,
     backend: str,
-    track: Track | None,
+    track: Track | SurfaceLine | None,
 ) -> tuple[FloatArray, tuple[int, ...]]:
-    z, batch = _as_points(x, u)
     p = np.ascontiguousarray((params or Params()).as_array())
+    if isinstance(track, SurfaceLine):
+        z, points, _, batch = _line_points(x, u)
+        return _python_kernel(layout.dynamics_kernel(kernel, p), z, track.jet_at(points), p), batch
+    z, batch = _as_points(x, u)
     track = default_track(track)
     return evaluate(kernel, z, p, resolve_backend(backend, track), track), batch
 
@@ -128,11 +162,18 @@ def rhs(
     u: ArrayLike,
     params: Params | None = None,
     backend: str = "native",
-    track: Track | None = None,
+    track: Track | SurfaceLine | None = None,
 ) -> FloatArray:
-    """x' = (s', s'', l', u), shape (..., 4)."""
+    """x' = (s', s'', l', u), shape (..., 4); on a free line (..., 7), the line's rows
+    (w' s', w'' s', v s') after those."""
     out, batch = _run("rhs", x, u, params, backend, track)
-    return _block(out, "rhs", "f").reshape(*batch, N_STATE)
+    ground = _block(out, "rhs", "f")
+    if not isinstance(track, SurfaceLine):
+        return ground.reshape(*batch, N_STATE)
+    _, points, v, _ = _line_points(x, u)
+    carried = points[:, 2:] * ground[:, :1]  # w' s', w'' s'
+    line = np.column_stack([carried, v * ground[:, 0]])
+    return np.hstack([ground, line]).reshape(*batch, layout.N_LINE_STATE)
 
 
 def jacobian(
@@ -175,7 +216,10 @@ class Kinematics:
 
 
 def kinematics(
-    x: ArrayLike, params: Params | None = None, backend: str = "native", track: Track | None = None
+    x: ArrayLike,
+    params: Params | None = None,
+    backend: str = "native",
+    track: Track | SurfaceLine | None = None,
 ) -> Kinematics:
     """Where bike and rider are, how fast the bike goes and the energies, for states x."""
     out, batch = _run("kinematics", x, None, params, backend, track)
@@ -222,7 +266,7 @@ def contact(
     u: ArrayLike,
     params: Params | None = None,
     backend: str = "native",
-    track: Track | None = None,
+    track: Track | SurfaceLine | None = None,
 ) -> Contact:
     """Contact forces and powers at states x (..., 4) with inputs u (...)."""
     out, batch = _run("contact", x, u, params, backend, track)

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 from pumptrack.arrays import FloatArray
 from pumptrack.derived import Derived, evaluate
-from pumptrack.nlp import OcpResult
+from pumptrack.nlp import OcpResult, line_of
 from pumptrack.passive import PassiveRun
 
 
@@ -36,5 +36,8 @@ def evaluate_solution(result: OcpResult, runs: Sequence[PassiveRun]) -> Evaluati
         )
         for run in runs
     }  # fmt: skip
-    optimum = evaluate(result.t, result.x, result.u, result.h, s.params, s.track, result.backend)
+    ground = line_of(s) or s.track  # the optimum's line: the file's path or a free line
+    optimum = evaluate(
+        result.t, result.x, result.inputs, result.h, s.params, ground, result.backend
+    )
     return Evaluation(optimum=optimum, passive=passive)

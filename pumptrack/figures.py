@@ -40,11 +40,11 @@ from pumptrack.figure_kit import (
     legend_on_top,
     save,
 )
-from pumptrack.nlp import OcpResult
+from pumptrack.nlp import OcpResult, line_of
 from pumptrack.passive import PassiveRun
 from pumptrack.scenario import Scenario
 from pumptrack.trajectory import values_at
-from pumptrack.view.scene import ribbon, surface_span
+from pumptrack.view.scene import ribbon, strip, surface_span
 
 
 def _until_target(run: PassiveRun) -> tuple[FloatArray, FloatArray]:
@@ -59,6 +59,7 @@ def _until_target(run: PassiveRun) -> tuple[FloatArray, FloatArray]:
 
 def _passive_label(run: PassiveRun) -> str:
     return rf"passive, $l_0$ = {run.label} = {run.l0:.3f} m"
+
 
 def _coordinate(d: FigureData) -> tuple[str, str]:
     """The track coordinate's TeX symbol and unit label (phi: rad; others: the track's)."""
@@ -222,11 +223,19 @@ def _track(d: FigureData) -> Figure:
     norm = Normalize(float(d.speed[keep].min()), float(d.speed[keep].max()))
     fig = Figure(figsize=(7.6, 4.0))
     plan, profile = fig.subplots(1, 2, width_ratios=(1, 1.15))
-    band = ribbon(track, surface_span(track, s), r.backend)
+    line = line_of(r.settings)
+    span = surface_span(track, s)
+    band = ribbon(track, span, r.backend) if line is None else strip(line, span)
     for edge in (band[:, 0], band[:, -1]):
         plan.plot(edge[0], edge[1], color="0.6", lw=0.7)
+    surface = "track surface (2 m wide)" if line is None else "the strip the line may use"
     plan.fill(np.append(band[0, 0], band[0, -1][::-1]), np.append(band[1, 0], band[1, -1][::-1]),
-              color="0.9", lw=0, label="track surface (2 m wide)")  # fmt: skip
+              color="0.9", lw=0, label=surface)  # fmt: skip
+    own = None
+    if line is not None:  # the file's own path beside the chosen line
+        own = track.jet(s, 1, r.backend)[:, [layout.jet_c(0, i) for i in range(3)]]
+        plan.plot(own[keep, 0], own[keep, 1], color="0.3", lw=1.0, ls="--",
+                  label="the track file's path")  # fmt: skip
     bike = d.kin.bike[keep]
     path = LineCollection(list(np.stack([bike[:-1, :2], bike[1:, :2]], axis=1)), cmap="viridis",
                           norm=norm, linewidths=2.2)  # fmt: skip
@@ -237,11 +246,16 @@ def _track(d: FigureData) -> Figure:
         plan.plot(*np.stack([b, rr])[:, :2].T, color="k", lw=0.9)
     plan.plot(*d.kin.rider[marks, :2].T, "o", color=MEASURED, ms=3.5, label="rider, 9 instants")
     plan.set_aspect("equal", adjustable="datalim")
-    span = "first lap" if track.closed and s[-1] >= s[0] + track.extent else "horizon"
-    plan.set(xlabel="x [m]", ylabel="y [m]", title=f"Track '{track.name}' from above, {span}")
+    shown = "first lap" if track.closed and s[-1] >= s[0] + track.extent else "horizon"
+    free = "" if line is None else ", free line"
+    plan.set(
+        xlabel="x [m]", ylabel="y [m]", title=f"Track '{track.name}' from above, {shown}{free}"
+    )
     sym, unit = _coordinate(d)
     profile.plot(s, d.kin.bike[:, 2], color="k", lw=1.1, label="bike (track height)")
     profile.plot(s, d.kin.rider[:, 2], color=MEASURED, lw=1.1, label="rider")
+    if own is not None:
+        profile.plot(s, own[:, 2], color="0.3", lw=1.0, ls="--", label="the file's path")
     profile.set(xlabel=rf"${sym}$ [{unit}]", ylabel="z [m]", title="Elevation along the run")
     bar = 0.12  # the colour bar's height [in], below the panels' axis labels
     frame(fig, left=LEFT + 0.1, bottom=BOTTOM + bar + 0.5)
@@ -252,13 +266,15 @@ def _track(d: FigureData) -> Figure:
     fig.colorbar(path, cax=cax, orientation="horizontal", label="bike speed [m/s]")
     return fig
 
+
 FIGURES: tuple[FigureSpec, ...] = (
     FigureSpec(
         "states", "the paper's Fig. (a)-(d): s, l, bike speed with Delta v, input u", _states
     ),
     FigureSpec("passive", "optimal pumping vs the three passive (u = 0) runs", _versus_passive),
     FigureSpec(
-        "energy", "relative drift of the energy balance (K + U, work) along the passive runs",
+        "energy",
+        "relative drift of the energy balance (K + U, work) along the passive runs",
         _energy,
     ),
     FigureSpec(
@@ -272,6 +288,7 @@ FIGURES: tuple[FigureSpec, ...] = (
         guide_figure.draw,
     ),
 )
+
 
 def figures_for(scenarios: tuple[Scenario, ...] = ()) -> tuple[FigureSpec, ...]:
     """The figures of a solve: the generic ones, then each scenario's own."""

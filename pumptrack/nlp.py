@@ -245,12 +245,21 @@ def line_of(settings: OcpSettings) -> SurfaceLine | None:
 
 
 def extend_guess(line: SurfaceLine, guess: Guess) -> Guess:
-    """A guess of the ground's states and input on a free line: the line the file's path, v its
-    third derivative at each interval's start (within the jerk bound)."""
-    if guess.x.shape[1] == layout.N_LINE_STATE:
+    """A guess on a free line, inputs (N, 2): from the ground's states the file's path, v its
+    third derivative at each interval's start; from a line's states with the rider's input
+    only (a result's ``u``), v the change of w'' over each interval's s. Within the bound."""
+    if guess.u.ndim == 2:
         return guess
-    v = np.clip(line.path(guess.x[:-1, 0])[:, 3], -line.jerk, line.jerk)
-    return replace(guess, x=on_path(line, guess.x), u=np.column_stack([guess.u, v]))
+    x = guess.x
+    if x.shape[1] == layout.N_LINE_STATE:
+        ds = np.diff(x[:, 0])
+        ddw = np.diff(x[:, layout.LINE_W + 2])
+        v = np.divide(ddw, ds, out=np.zeros_like(ds), where=np.abs(ds) > 1e-12)
+    else:
+        v = line.path(x[:-1, 0])[:, 3]
+        x = on_path(line, x)
+    v = np.clip(v, -line.jerk, line.jerk)
+    return replace(guess, x=x, u=np.column_stack([guess.u, v]))
 
 
 def _model(settings: OcpSettings, backend: str) -> tuple[ModelFunctions, Callable[[bool], Any]]:
@@ -468,6 +477,13 @@ class OcpResult:
     balance: FloatArray | None = None
     #: why this is IPOPT's solve although the default solver was fatrop (its status), or None
     fallback_from: str | None = None
+    #: a free line's input v = d^3 w / ds^3 per interval (N,), or None on the file's path
+    line_input: FloatArray | None = None
+
+    @property
+    def inputs(self) -> FloatArray:
+        """The inputs as the NLP packs them: u (N,), or (u, v) (N, 2) on a free line."""
+        return self.u if self.line_input is None else np.column_stack([self.u, self.line_input])
 
     @property
     def T(self) -> float:
@@ -555,6 +571,7 @@ def solve_from(nlp: Nlp, guess: Guess) -> OcpResult:
         duals = {"lam_x0": guess.lam_x, "lam_g0": guess.lam_g}
     sol, stats, seconds = call_solver(nlp.solver, nlp.callback, w0, (lbx, ubx, lbg, ubg), duals)
     x, u, T = nlp.unpack(np.asarray(sol["x"]))
+    u, line_input = (u, None) if u.ndim == 1 else (u[:, 0], u[:, 1])
     aux = nlp.stages.unpack_stages(np.asarray(sol["x"]))[1] if nlp.stages.n_a else None
     balances = nlp.stages.unpack_balances(np.asarray(sol["x"]))
     g = np.asarray(sol["g"]).ravel()
@@ -579,4 +596,5 @@ def solve_from(nlp: Nlp, guess: Guess) -> OcpResult:
         lam_g=np.asarray(sol["lam_g"]).ravel(),
         aux=aux,
         balance=None if balances is None else balances[:, 0] * (settings.limits.w_prime or 0.0),
+        line_input=line_input,
     )

@@ -487,8 +487,7 @@ ALL: tuple[Option, ...] = (
     Option(
         "surface",
         CHOICE,
-        "the surface's losses and grip (default of the realistic model: the track's, else "
-        "asphalt)",
+        "the surface's losses and grip (default of the realistic model: the track's, else asphalt)",
         choices=SURFACES,
         group="rider",
     ),
@@ -499,6 +498,14 @@ ALL: tuple[Option, ...] = (
         "(the paper's track has it by default)",
         default=False,
         group="rider",
+    ),
+    Option(
+        "line",
+        CHOICE,
+        "the line: fixed, the track file's path (default), or free, chosen across a surface "
+        "track's line_strip by the optimisation (IPOPT)",
+        group="problem",
+        setting="line",
     ),
     Option(
         "solver",
@@ -655,7 +662,11 @@ ALL: tuple[Option, ...] = (
         per_command={SIMULATE: {"help": "skip the figure"}},
     ),
     Option(
-        "svg", FLAG, "also write every figure as SVG", (*PROBLEM, PLOTS), default=False,
+        "svg",
+        FLAG,
+        "also write every figure as SVG",
+        (*PROBLEM, PLOTS),
+        default=False,
         group="run",
     ),
     Option(
@@ -715,11 +726,13 @@ ALL: tuple[Option, ...] = (
         metavar="QUANTITY",
         required=True,
     ),
+    Option("hue", TEXT, "one line (or heat-map row) per value", (SWEEP_PLOT,), metavar="SETTING"),
     Option(
-        "hue", TEXT, "one line (or heat-map row) per value", (SWEEP_PLOT,), metavar="SETTING"
-    ),
-    Option(
-        "kind", CHOICE, "default: line", (SWEEP_PLOT,), choices=("line", "heatmap"),
+        "kind",
+        CHOICE,
+        "default: line",
+        (SWEEP_PLOT,),
+        choices=("line", "heatmap"),
         default="line",
     ),
     Option(

@@ -75,8 +75,7 @@ def rideable_section(summary: dict, names: list[str], figure: FigureEmbed) -> st
         f"{r['work_link_J']:.0f} J, the work of the internal force pair "
         f"{r['work_internal_J']:.0f} J (the difference is the ground's work along the imposed "
         f"path). {losses_sentence(summary)} {limits_sentence(summary)} "
-        f"{verdict_sentence(summary)}\n\n"
-        + figure("contact", names)
+        f"{verdict_sentence(summary)}\n\n" + figure("contact", names)
     )
 
 
@@ -112,9 +111,8 @@ def verdict_sentence(summary: dict) -> str:
     if r is None:
         return ""
     who = r["judged_against"]
-    head = (
-        f"Judged against the {who['rider']} rider on {who['surface']}: "
-        + ("rideable." if r["verdict"] == "yes" else f"not rideable: {'; '.join(r['reasons'])}.")
+    head = f"Judged against the {who['rider']} rider on {who['surface']}: " + (
+        "rideable." if r["verdict"] == "yes" else f"not rideable: {'; '.join(r['reasons'])}."
     )
     binds = [
         f"{name} at {b['share']:.0%} of the points (t = {b['t_first']:.2f} to {b['t_last']:.2f} s)"
@@ -170,6 +168,23 @@ def provenance_line(summary: dict) -> str:
     return (
         f"Provenance: {versions}; commit {p['git_commit'] or 'none (not a checkout)'}; "
         f"run {p['date']} as `{' '.join(p['command'])}`; track spec hash `{p['track_hash'][:12]}`."
+    )
+
+
+#: Where the report's free-line section points.
+_LINE_FIGURE = "the figure `track` draws it beside the file's path, over the strip it may use."
+
+
+def free_line_sentence(summary: dict) -> str:
+    """The chosen line of a run on a free line (summary.json's ``line``), in one sentence."""
+    f = summary["line"]
+    w, (lo, hi) = f["coordinate"], f["strip"]
+    return (
+        f"free line: {w} in [{lo:.4g}, {hi:.4g}] chosen from {f['w_start']:.4g} to "
+        f"{f['w_end']:.4g} (spans {f['w_min']:.4g}-{f['w_max']:.4g}, at most "
+        f"{f['largest_offset_from_path']:.4g} from the file's path); {f['distance_m']:.2f} m "
+        f"along it, {f['path_distance_m']:.2f} m along the file's path to the same "
+        f"{summary['coordinate']} (the metres above are the path's)"
     )
 
 
@@ -249,6 +264,8 @@ def render(summary: dict, figure_names: list[str], scenarios: tuple[Scenario, ..
     for scenario in scenarios:
         head, more = scenario.report_sections(summary, figure_names, embed, head)
         tail += more
+    if summary.get("line", {}).get("mode") == "free":
+        head += ["## The line", free_line_sentence(summary).capitalize() + "; " + _LINE_FIGURE]
     if "guide" in summary:
         head += ["## The pumping guide", guide_text.section(summary, figure_names, embed)]
     sections = [

@@ -21,12 +21,12 @@ from pathlib import Path
 
 import numpy as np
 
-from pumptrack import derived, result_files, rideable, tracks
+from pumptrack import derived, layout, line_output, result_files, rideable, tracks
 from pumptrack.arrays import FloatArray
 from pumptrack.derived import Derived
 from pumptrack.evaluation import Evaluation
 from pumptrack.guess import Guess
-from pumptrack.nlp import OcpResult
+from pumptrack.nlp import OcpResult, line_of
 from pumptrack.params import Params
 from pumptrack.passive import (
     GROUND_RIDE,
@@ -48,15 +48,18 @@ from pumptrack.trajectory import LAP_TOL, Trajectory, lap_times, resample, time_
 CONTACT_COLUMNS = ("N", "T", "S", "grip", "P_link", "P_int")
 
 
-def column_units(track: Track) -> dict[str, str]:
-    """Each trajectory.csv column's unit (summary.json's ``trajectory_columns``).
+def column_units(track: Track, settings: OcpSettings | None = None) -> dict[str, str]:
+    """Each trajectory.csv column's unit (summary.json's ``trajectory_columns``), a free
+    line's columns after the others (:mod:`pumptrack.line_output`) when the settings have one.
 
     The last row's ``u`` is empty: an input is held over the interval that starts at its row.
     """
     s_unit = result_files.coordinate_unit(track)
     units = ("s", s_unit, result_files.DISTANCE_UNIT, f"{s_unit}/s", "m", "m/s",
              "m/s^2 (empty on the last row)", "m/s", "N", "N", "N", "1", "W", "W")  # fmt: skip
-    return dict(zip(trajectory_columns(track.coordinate), units, strict=True))
+    own = dict(zip(trajectory_columns(track.coordinate), units, strict=True))
+    line = None if settings is None else line_of(settings)
+    return own if line is None else {**own, **line_output.column_units(line)}
 
 
 def trajectory_columns(coordinate: str) -> tuple[str, ...]:
@@ -90,8 +93,9 @@ def summarize(
                 lap_times(r.trajectory, track.extent, _laps_done(result)) if track.closed else None
             ),
             **derived.summary(evaluation.passive[r.label], r.trajectory.x[:, 0], track),
-            "rideable": rideable.judge(evaluation.passive[r.label], s, r.trajectory.x,
-                                       r.trajectory.u),  # fmt: skip
+            "rideable": rideable.judge(
+                evaluation.passive[r.label], s, r.trajectory.x, r.trajectory.u
+            ),  # fmt: skip
             "with_flight": flying[r.label].as_dict() if r.label in flying else None,
             #: the time the comparison reads, and of which ride: "with flight" where the coast
             #: flew (held on the ground it would need the ground to pull), else "ground"
@@ -156,13 +160,20 @@ def summarize(
         },
         "nlp_timings_seconds": result.timings,
         "settings": s.as_dict(),
-        "trajectory_columns": column_units(track),
+        "trajectory_columns": column_units(track, s),
+        "line": _line(result, evaluation.optimum),
     }
     for scenario in scenarios:
         entry = scenario.summary(result.t, speed, summary)
         if entry is not None:
             summary[scenario.name] = entry
     return summary
+
+
+def _line(result: OcpResult, optimum: Derived) -> dict:
+    """summary.json's ``line``: the mode, and on a free line what it chose."""
+    line = line_of(result.settings)
+    return {"mode": "fixed"} if line is None else line_output.summary(result, optimum, line)
 
 
 def passive_label(label: str, run: dict) -> str:
@@ -182,37 +193,44 @@ def write_trajectory(path: Path, result: OcpResult, optimum: Derived) -> None:
     c, x = optimum.contact, result.x
     track = result.settings.track
     dist = result_files.distance_column(track, x[:, 0]).values
-    values = (result.t, x[:, 0], dist, *x[:, 1:].T, np.append(result.u, np.nan),
+    values = (result.t, x[:, 0], dist, *x[:, 1 : layout.N_STATE].T, np.append(result.u, np.nan),
               optimum.kin.speed, c.normal, c.along, c.lateral, c.grip, c.power_link,
               c.power_internal)  # fmt: skip
     units = column_units(track)
-    result_files.write_trajectory(
-        path, [Column(n, unit, v) for (n, unit), v in zip(units.items(), values, strict=True)]
-    )
-
+    own = [Column(n, unit, v) for (n, unit), v in zip(units.items(), values, strict=True)]
+    line = line_of(result.settings)
+    more = [] if line is None else line_output.columns(result, optimum, line)
+    result_files.write_trajectory(path, own + more)
 
 
 def read_trajectory(path: Path) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """t (N+1,), x (N+1, 4) and u (N,) from a trajectory.csv; ValueError if malformed."""
+    """t (N+1,), x (N+1, 4) and u (N,) from a trajectory.csv; a run on a free line's (its
+    columns after the others, :mod:`pumptrack.line_output`) x (N+1, 7) and u (N, 2), (u, v).
+    ValueError if malformed."""
     try:
         with path.open(newline="", encoding="utf-8") as f:
             rows = list(csv.reader(f))
     except (OSError, UnicodeDecodeError) as exc:
         raise ValueError(f"cannot read {path}: {exc}") from exc
     columns = trajectory_columns(rows[0][1]) if rows and len(rows[0]) > 1 else ()
-    if not rows or tuple(rows[0]) != columns:
-        header = ",".join(trajectory_columns("s"))
-        raise ValueError(f"{path} is not a trajectory.csv (header {header}, s the coordinate)")
+    header = tuple(rows[0]) if rows else ()
+    line = header[len(columns) :]
+    free = len(line) == len(line_output.LINE_COLUMNS) and line[-1] == line_output.LINE_COLUMNS[-1]
+    if not rows or header[: len(columns)] != columns or (line and not free):
+        header_text = ",".join(trajectory_columns("s"))
+        raise ValueError(f"{path} is not a trajectory.csv (header {header_text}, s the coordinate)")
     try:
         data = [[float(v) if v != "" else math.nan for v in row] for row in rows[1:]]
         table = np.array(data, dtype=float)
     except ValueError as exc:
         raise ValueError(f"{path}: {exc}") from exc
-    if table.ndim != 2 or table.shape[0] < 2 or table.shape[1] != len(columns):
-        raise ValueError(f"{path}: expected at least 2 rows of {len(columns)} columns")
+    if table.ndim != 2 or table.shape[0] < 2 or table.shape[1] != len(header):
+        raise ValueError(f"{path}: expected at least 2 rows of {len(header)} columns")
     c = columns[1]
-    x = table[:, [columns.index(name) for name in (c, f"d{c}", "l", "dl")]]
-    u = table[:-1, columns.index("u")]
+    names = [c, f"d{c}", "l", "dl", *line[: len(layout.LINE_STATE)]]
+    x = table[:, [header.index(name) for name in names]]
+    u = table[:-1, [header.index(name) for name in ("u", *line[3:4])]]
+    u = u[:, 0] if u.shape[1] == 1 else u
     if not (np.all(np.isfinite(table[:, 0])) and np.all(np.isfinite(x))
             and np.all(np.isfinite(u))):  # fmt: skip
         raise ValueError(f"{path}: non-finite or missing values")
@@ -230,7 +248,7 @@ def write_warm_start(path: Path, result: OcpResult) -> None:
         "fingerprint": result.settings.fingerprint(),
         "T": result.T,
         "x": result.x.tolist(),
-        "u": result.u.tolist(),
+        "u": result.inputs.tolist(),
         "lam_x": None if result.lam_x is None else result.lam_x.tolist(),
         "lam_g": None if result.lam_g is None else result.lam_g.tolist(),
     }
@@ -275,7 +293,11 @@ def warm_start(path: Path, settings: OcpSettings) -> tuple[Guess, str | None]:
         f"interpolated onto this grid (N = {settings.N}, h = {T / settings.N:g} s) with its "
         "inputs held, the solver's multipliers start afresh"
     )
-    return Guess(on_grid.x, on_grid.u, T=T if settings.free_time else None), notice
+    x, u = on_grid.x, on_grid.u
+    if settings.line == "fixed" and x.shape[1] != layout.N_STATE:  # a run on a free line
+        x, u = x[:, : layout.N_STATE], u[:, 0]
+        notice += "; its free line is left out (this run rides the track file's path)"
+    return Guess(x, u, T=T if settings.free_time else None), notice
 
 
 def read_summary(path: Path) -> dict:
@@ -318,7 +340,8 @@ def load_result(folder: Path) -> OcpResult:
         return OcpResult(
             t=t,
             x=x,
-            u=u,
+            u=u if u.ndim == 1 else u[:, 0],
+            line_input=None if u.ndim == 1 else u[:, 1],
             objective=summary["objective"],
             status=summary["ipopt_status"],
             success=summary["ipopt_success"],

@@ -26,6 +26,7 @@ from pumptrack import (
     model_defaults,
     parallel,
     provenance,
+    report_text,
     result_files,
     results,
     rideable,
@@ -46,7 +47,7 @@ from pumptrack.config import read as read_config
 from pumptrack.evaluation import Evaluation
 from pumptrack.guess import NoGuessError
 from pumptrack.model_defaults import Model
-from pumptrack.nlp import OcpResult
+from pumptrack.nlp import OcpResult, line_of
 from pumptrack.options import SETTINGS, SOLVE
 from pumptrack.passive import GROUND_RIDE
 from pumptrack.pipeline import SOLVER_NAMES, solve_problem
@@ -175,6 +176,8 @@ def table(summary: dict, scenarios: tuple[Scenario, ...] = ()) -> str:
         lines = [f"track {summary['track']['name']}", f"{'quantity':<{width}}  {'ours':>8}"]
         lines += [f"{a:<{width}}  {b:>8}" for a, b in generic]
     lines.append(along_line(summary))
+    if summary.get("line", {}).get("mode") == "free":
+        lines.append(report_text.free_line_sentence(summary))
     if summary["lap_time_reduction_note"]:
         lines.append(f"no time reduction: {summary['lap_time_reduction_note']}")
     lines.append(
@@ -304,7 +307,8 @@ def _views(out: Path, opts: dict, result: OcpResult, evaluation: Evaluation, say
     try:
         limits = rideable.marks(evaluation.optimum, result.settings)
         return view.write(out, result.trajectory(), result.settings.track, evaluation.optimum,
-                          result.backend, animations, say, limits)  # fmt: skip
+                          result.backend, animations, say, limits,
+                          line_of(result.settings))  # fmt: skip
     except RuntimeError as exc:  # e.g. the plotly package missing: the results stand
         print(f"pumptrack: ride.html not written: {exc}", file=sys.stderr)
         return []

@@ -121,14 +121,16 @@ def test_the_papers_free_line_goes_further_than_its_own():
     line = free_line(settings.track)
     assert result.success and result.max_defect < 1e-9
     assert result.x.shape == (settings.N + 1, layout.N_LINE_STATE)
-    assert result.u.shape == (settings.N, layout.N_LINE_INPUT)
+    assert result.inputs.shape == (settings.N, layout.N_LINE_INPUT)
+    assert result.u.shape == (settings.N,)  # the rider's, as on the file's path
     assert result.x[-1, 0] > PAPER_PHI_T + 0.1
     assert result.objective < fixed.objective
     np.testing.assert_allclose(result.x[0, :4], settings.initial_state, atol=1e-12)
     np.testing.assert_allclose(result.x[0, 4:6], line.path(np.zeros(1))[0, :2], atol=1e-12)
     w = result.x[:, layout.LINE_W]
     assert w.min() >= line.strip[0] - 1e-9 and w.max() <= line.strip[1] + 1e-9
-    assert np.max(np.abs(result.u[:, 1])) <= line.jerk + 1e-9
+    assert result.line_input is not None
+    assert np.max(np.abs(result.line_input)) <= line.jerk + 1e-9
     assert result.x[:, 1].min() >= -1e-9
 
 
@@ -165,3 +167,55 @@ def test_bad_strips_are_refused_in_one_line(tmp_path, strip, jerk, message):
     with pytest.raises(TrackError, match=message) as err:
         free_line(tracks.load(str(path)))
     assert "\n" not in str(err.value)
+
+
+@pytest.mark.slow
+def test_solve_line_free_writes_the_line_beside_the_files_path(tmp_path, capsys):
+    """``solve --line free``: summary.json's line, trajectory.csv's line columns (the bike's
+    position on it, the distance along it), the viewer's strip and the file's path."""
+    import csv
+    import json
+
+    from pumptrack import solve
+
+    out = tmp_path / "free"
+    assert solve.main(["--line", "free", "--quiet", "--no-figures", "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    line = summary["line"]
+    assert line["mode"] == "free" and summary["settings"]["line"] == "free"
+    assert summary["s_T"] > PAPER_PHI_T + 0.1
+    assert 0.0 <= line["w_min"] <= line["w_max"] <= np.pi / 2 + 1e-9
+    assert line["w_start"] == pytest.approx(np.pi / 2, abs=1e-9)  # the paper's start
+    with (out / "trajectory.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert list(rows[0])[-8:] == list(summary["trajectory_columns"])[-8:]
+    assert list(rows[0])[-8:] == ["w", "dw_dphi", "d2w_dphi2", "d3w_dphi3", "x_m", "y_m",
+                                  "z_m", "line_dist_m"]  # fmt: skip
+    t = np.array([float(r["t"]) for r in rows])
+    speed = np.array([float(r["speed"]) for r in rows])
+    ridden = np.array([float(r["line_dist_m"]) for r in rows])
+    assert ridden[-1] == pytest.approx(line["distance_m"], rel=1e-12)
+    assert ridden[-1] == pytest.approx(np.trapezoid(speed, t), rel=1e-9)
+    assert line["distance_m"] < line["path_distance_m"]  # the inner, lower line is shorter
+    # the bike's position is the surface at (phi, w): the torus' equation
+    R, r, lam = 3.0, 1.0, 3.0
+    for row in rows[::50]:
+        phi, w = float(row["phi"]), float(row["w"])
+        expected = ((R + r * np.cos(w)) * np.cos(phi), (lam * R + r * np.cos(w)) * np.sin(phi),
+                    r * (1 - np.sin(w)))  # fmt: skip
+        got = (float(row["x_m"]), float(row["y_m"]), float(row["z_m"]))
+        np.testing.assert_allclose(got, expected, atol=1e-12)
+    page = (out / "ride.html").read_text()
+    assert "the track file's path (the line is free)" in page
+    assert '"path":[[' in page
+    assert "free line: w in [0, 1.571]" in capsys.readouterr().out
+
+
+def test_solve_line_free_on_a_centreline_track_is_refused_in_one_line(tmp_path, capsys):
+    from pumptrack import solve
+
+    args = ["--track", "oval", "--line", "free", "--quiet", "--out", str(tmp_path)]
+    assert solve.main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--line free needs a surface track with a line_strip" in err
+    assert "\n" not in err

@@ -42,11 +42,15 @@ class PaperScenario(Scenario):
     def report_sections(
         self, summary: dict, names: list[str], figure: FigureEmbed, head: list[str]
     ) -> tuple[list[str], list[str]]:
-        """The reproduction report on the distance problem; else the lap claim in the head."""
+        """The reproduction report on the distance problem on the paper's line; else the lap
+        claim in the head (a free line is not the paper's problem)."""
         # lazy: as figures()
         from pumptrack.scenarios import paper_report
 
-        if summary["objective_kind"] == "distance":
+        if (
+            summary["objective_kind"] == "distance"
+            and summary.get("line", {}).get("mode") != "free"
+        ):
             return (
                 paper_report.head_sections(summary, names, figure),
                 paper_report.tail_sections(names, figure),

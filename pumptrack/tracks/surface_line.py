@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
@@ -55,8 +56,17 @@ class SurfaceLine:
 
     def jet(self, s: ca.SX, w: ca.SX, dw: ca.SX, ddw: ca.SX) -> list:
         """The jet (layout.N_JET entries) of the line at s, to order LINE_JET_ORDER with the
-        surface normal; the entries of higher orders are zeros, which no kernel of order
-        LINE_JET_ORDER reads (tested)."""
+        surface normal, as SX of any expressions s, w, w', w'' (e.g. an RK4 stage's); the
+        entries of higher orders are zeros, which no kernel of order LINE_JET_ORDER reads
+        (tested)."""
+        out = self._jet_function(ca.vertcat(s, w, dw, ddw))
+        return [out[i] for i in range(layout.N_JET)]
+
+    @cached_property
+    def _jet_function(self) -> ca.Function:
+        """(s, w, w', w'') -> the jet: the total derivatives of the module docstring, taken on
+        symbols (CasADi differentiates with respect to symbols only)."""
+        s, w, dw, ddw = (ca.SX.sym(n) for n in ("s", "w", "dw", "ddw"))
         point = self.geometry(s, w)
         parts = [point[0:3], point[3:6], point[6:9]]
 
@@ -71,7 +81,20 @@ class SurfaceLine:
                     jet[start + 3 * k + i] = part[i]
                 if k < LINE_JET_ORDER:
                     part = along(part)
-        return jet
+        inputs = [ca.vertcat(s, w, dw, ddw)]
+        return ca.Function("line_jet", inputs, [ca.vertcat(*jet)], ["point"], ["jet"])
+
+    def surface_at(self, s: FloatArray, w: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The surface g(s, w) and its unit normal at points s, w (n,), on NumPy: (n, 3) each."""
+        s, w = (np.asarray(a, float).reshape(-1) for a in (s, w))
+        out = np.asarray(self.geometry.map(s.shape[0])(s[None, :], w[None, :]), float).T
+        return out[:, 0:3], out[:, 6:9]
+
+    def jet_at(self, points: FloatArray) -> FloatArray:
+        """The jet at points (n, 4) of (s, w, w', w''), on NumPy: shape (n, layout.N_JET)."""
+        points = np.asarray(points, float).reshape(-1, 4)
+        out = self._jet_function.map(points.shape[0])(points.T)
+        return np.asarray(out, float).T.reshape(points.shape[0], layout.N_JET)
 
 
 def _casadi_namespace() -> dict:

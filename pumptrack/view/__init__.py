@@ -12,6 +12,7 @@ from pathlib import Path
 
 from pumptrack import derived
 from pumptrack.tracks import Track
+from pumptrack.tracks.surface_line import SurfaceLine
 from pumptrack.trajectory import Trajectory
 from pumptrack.view import page
 from pumptrack.view.scene import Scene, build
@@ -37,12 +38,14 @@ def write(
     animations: Sequence[str] = (),
     say: Callable[[str], None] | None = None,
     limits: Sequence[dict] = (),
+    line: SurfaceLine | None = None,
 ) -> list[str]:
     """Write ``out``/ride.html of a run (its trajectory on a uniform grid and its derived
     quantities) and ride.<fmt> for each of ``animations``; the names written. ``limits``:
     where the run's limits bind and are broken (:func:`pumptrack.rideable.marks`), marked on
-    the line."""
-    sc = build(traj, track, optimum, backend, limits)
+    the line; ``line``: the free line the run rode, drawn over its strip beside the file's
+    path."""
+    sc = build(traj, track, optimum, backend, limits, line)
     page.write(out / page.FILE, sc, float(traj.t[1] - traj.t[0]), heading(sc))
     names = [page.FILE]
     if animations:

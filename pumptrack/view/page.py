@@ -94,6 +94,7 @@ def ride_data(sc: Scene, h: float) -> dict:
         "featureColours": FEATURE_COLOURS,
         "bike": _rounded(sc.bike.T, 3),
         "line": _rounded(sc.line.T, 3),
+        "path": None if sc.path is None else _rounded(sc.path.T, 3),
         "rider": _rounded(sc.rider.T, 3),
         "arrow": _rounded(sc.arrow.reshape(sc.arrow.shape[0], 9), 3),
         "surface": dict(zip("xyz", (_rounded(c, 3) for c in sc.surface), strict=True)),

@@ -14,7 +14,7 @@ features (:mod:`pumptrack.tracks.features`) at each place the run passes them.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -22,6 +22,7 @@ from pumptrack import derived, guide, layout
 from pumptrack.tracks import Track
 from pumptrack.tracks.arclength import arc_length
 from pumptrack.tracks.features import measure
+from pumptrack.tracks.surface_line import SurfaceLine
 from pumptrack.trajectory import Trajectory, values_at
 
 #: Half width of the drawn track surface either side of the bike's line [m].
@@ -82,6 +83,9 @@ class Scene:
     phase: tuple[str, ...] = ()
     #: the track's features where the run passes them, in the order of s
     features: tuple[Passed, ...] = ()
+    #: on a free line, the track file's own path at the run's s (n, 3) beside the chosen line
+    #: (later laps lifted as the line); None: the line is the file's path
+    path: np.ndarray | None = None
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -97,6 +101,16 @@ def ribbon(track: Track, s: np.ndarray, backend: str = "native") -> np.ndarray:
     side = _unit(np.cross(tangent, nu))
     across = np.linspace(-RIBBON_HALF_WIDTH, RIBBON_HALF_WIDTH, RIBBON_ACROSS)
     band = (c - RIBBON_DROP * nu)[None] + across[:, None, None] * side[None]
+    return np.moveaxis(band, -1, 0)
+
+
+def strip(line: SurfaceLine, s: np.ndarray) -> np.ndarray:
+    """x, y, z (3, across, len(s)) of a free line's strip: the surface g(s, w) over the file's
+    line_strip in w, drawn RIBBON_DROP below along the normal as the band is."""
+    w = np.linspace(*line.strip, RIBBON_ACROSS)
+    ss, ww = np.meshgrid(s, w)
+    g, nu = line.surface_at(ss.ravel(), ww.ravel())
+    band = (g - RIBBON_DROP * nu).reshape(*ss.shape, 3)
     return np.moveaxis(band, -1, 0)
 
 
@@ -163,15 +177,26 @@ def build(
     optimum: derived.Derived,
     backend: str = "native",
     limits: Sequence[dict] = (),
+    line: SurfaceLine | None = None,
 ) -> Scene:
     """The scene of a run on the ground, from its trajectory and its derived quantities
     (kinematics and contact): any run, solved or rolled out; ``limits``: where they bind
-    (:func:`pumptrack.rideable.marks`)."""
+    (:func:`pumptrack.rideable.marks`); ``line``: the free line it rode (its strip drawn, and
+    the file's path beside it)."""
     kin, contact = optimum.kin, optimum.contact
-    return compose(track, traj.t, traj.x[:, 0], traj.x[:, layout.STATE_L],
-                   traj.x[:, layout.STATE.index("dl")], kin.speed, contact.normal, kin.bike,
-                   kin.rider, contact.force, contact.power_link, contact.force_link, backend,
-                   limits)  # fmt: skip
+    sc = compose(track, traj.t, traj.x[:, 0], traj.x[:, layout.STATE_L],
+                 traj.x[:, layout.STATE.index("dl")], kin.speed, contact.normal, kin.bike,
+                 kin.rider, contact.force, contact.power_link, contact.force_link, backend,
+                 limits)  # fmt: skip
+    if line is None:
+        return sc
+    s = traj.x[:, 0]
+    surface = strip(line, surface_span(track, s))
+    own = track.jet(s, 1, backend)[:, [layout.jet_c(0, i) for i in range(3)]]
+    lift = LAP_LIFT * _laps(track, s, float(s[0]))[:, None] * np.array([0.0, 0.0, 1.0])
+    everything = np.concatenate([sc.bounds.T, surface.reshape(3, -1).T, own])
+    bounds = np.stack([everything.min(axis=0), everything.max(axis=0)], axis=1)
+    return replace(sc, surface=surface, path=own + lift, bounds=bounds)
 
 
 def compose(
