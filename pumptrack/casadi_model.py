@@ -18,6 +18,7 @@ from __future__ import annotations
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import casadi as ca
 import numpy as np
@@ -75,10 +76,13 @@ def sx_rhs(params: Params, track: Track) -> ca.Function:
     return ca.Function("ode", [x, u], [ca.vertcat(*out)], ["x", "u"], ["xdot"])
 
 
-def sx_functions(ode: ca.Function, h: float) -> ModelFunctions:
-    """The step and the horizons (mapped steps) of an SX ODE ``(x, u) -> x'``, any sizes."""
-    x, u = ca.SX.sym("x", ode.size1_in(0)), ca.SX.sym("u", ode.size1_in(1))
-    dt = ca.SX.sym("dt")
+def functions_of(
+    ode: ca.Function, h: float, backend: str = "python", sym: Any = ca.SX
+) -> ModelFunctions:
+    """The step and the horizons (mapped steps) of an ODE ``(x, u) -> x'`` of any sizes, in
+    symbols of ``sym`` (SX, or MX where the ODE calls external code)."""
+    x, u = sym.sym("x", ode.size1_in(0)), sym.sym("u", ode.size1_in(1))
+    dt = sym.sym("dt")
     fixed = ca.Function(
         "step", [x, u], [rk4_step(lambda xx, uu: ode(xx, uu), x, u, h)], ["x", "u"], ["x_next"]
     )
@@ -88,23 +92,23 @@ def sx_functions(ode: ca.Function, h: float) -> ModelFunctions:
         step=Step(free, fixed),
         horizon=fixed.map,
         horizon_dt=free.map,
-        backend="python",
+        backend=backend,
         h=h,
     )
 
 
-def sx_path_step(
-    ode: ca.Function, contact: Callable[[ca.SX, ca.SX], list], h: float, free: bool
-) -> ca.Function:
-    """(x, u[, dt]) -> Q[4 n_q] of an SX ODE: ``contact(w, u)``, the contact kernel's outputs
-    at a stage state w, read at layout.PATH_QUANTITIES on the four RK4 stages, stage-major."""
-    x, u = ca.SX.sym("x", ode.size1_in(0)), ca.SX.sym("u", ode.size1_in(1))
-    dt = ca.SX.sym("dt")
-    blocks = layout.KERNEL_OUTPUTS["contact"]
+def stage_path_step(
+    ode: ca.Function, quantities_at: Callable[[Any, Any], list], h: float, free: bool,
+    sym: Any = ca.SX,
+) -> ca.Function:  # fmt: skip
+    """(x, u[, dt]) -> Q[4 n_q] of an ODE: ``quantities_at(w, u)``, layout.PATH_QUANTITIES at a
+    stage state w, on the four RK4 stages, stage-major (symbols of ``sym``, as
+    :func:`functions_of`)."""
+    x, u = sym.sym("x", ode.size1_in(0)), sym.sym("u", ode.size1_in(1))
+    dt = sym.sym("dt")
     quantities = []
     for w in stages(ode, x, u, dt if free else h)[0]:
-        cols = contact(w, u)
-        quantities += [cols[blocks[name][0]] for name in layout.PATH_QUANTITIES]
+        quantities += quantities_at(w, u)
     inputs, names = ([x, u, dt], ["x", "u", "dt"]) if free else ([x, u], ["x", "u"])
     return ca.Function("path_step", inputs, [ca.vertcat(*quantities)], names, ["Q"])
 
@@ -218,12 +222,18 @@ def path_step(
         return ca.Function("path_step", [xm, um], [out], names, ["Q"])
     p = list(params.as_array())
 
-    def contact(w: ca.SX, u: ca.SX) -> list:
+    def quantities_at(w: ca.SX, u: ca.SX) -> list:
         z = [w[i] for i in range(layout.N_STATE)] + [u]
         jet = track.jet_ns(layout.KERNEL_JET_ORDER["contact"], w[0], ca)
-        return generated_module().contact(z, jet, p, ca)
+        return path_quantities(generated_module().contact(z, jet, p, ca))
 
-    return sx_path_step(sx_rhs(params, track), contact, h, free)
+    return stage_path_step(sx_rhs(params, track), quantities_at, h, free)
+
+
+def path_quantities(contact: list) -> list:
+    """The contact kernel's outputs the OCP's path constraints read (layout.PATH_QUANTITIES)."""
+    blocks = layout.KERNEL_OUTPUTS["contact"]
+    return [contact[blocks[name][0]] for name in layout.PATH_QUANTITIES]
 
 
 def model_functions(
@@ -239,4 +249,4 @@ def model_functions(
         raise ValueError(f"step size h must be positive and finite, got {h!r} s")
     if dynamics.resolve_backend(backend, track) == "native":
         return _native_functions(params, h, track)
-    return sx_functions(sx_rhs(params, track), h)
+    return functions_of(sx_rhs(params, track), h)

@@ -10,66 +10,85 @@ so that on a ride with s' > 0 the line is a curve on the surface, w(s), and not 
 prescribed in time: the ground's force across it does no work (the energy with u = 0 is
 conserved, tested). The first four rows are the generated ``rhs`` kernel on the line's jet
 (:class:`pumptrack.tracks.surface_line.SurfaceLine`), so every limit and loss of the fixed line
-reads the chosen line through the same ``contact`` kernel. SX throughout, differentiated by
-CasADi (no native kernels for a free line).
+reads the chosen line through the same ``contact`` kernel (:mod:`pumptrack.line_native`).
+``backend="native"``: those point functions compiled (CasADi's C, once per track), the RK4
+step CasADi's around them; ``"python"``: SX throughout, differentiated by CasADi.
 """
 
 from __future__ import annotations
 
+import sys
+from collections.abc import Callable
+from typing import Any
+
 import casadi as ca
 import numpy as np
 
-from pumptrack import layout
+from pumptrack import layout, native
 from pumptrack.arrays import FloatArray
-from pumptrack.casadi_model import ModelFunctions, sx_functions, sx_path_step
+from pumptrack.casadi_model import ModelFunctions, functions_of, stage_path_step
+from pumptrack.line_native import externals, point_functions
 from pumptrack.params import Params
 from pumptrack.sources import generated_module
 from pumptrack.tracks.surface_line import SurfaceLine
 
-
-def _ground(x: ca.SX, u: ca.SX) -> list:
-    """The ground model's point z = (s, s', l, l', u) of a free line's state and inputs."""
-    return [x[i] for i in range(layout.N_STATE)] + [u[0]]
+Point = Callable[[ca.MX, ca.MX], ca.MX]
 
 
-def _jet(line: SurfaceLine, x: ca.SX) -> list:
-    w = layout.LINE_W
-    return line.jet(x[0], x[w], x[w + 1], x[w + 2])
+def _points(
+    params: Params, line: SurfaceLine, backend: str
+) -> tuple[ca.Function, Point, Point, Any, str]:
+    """The ODE as a Function of (x, u), the ODE and the path quantities at a point, the
+    symbol type and the backend that runs (native falls back to python, said on stderr)."""
+    p = params.as_array()
+    lossy = layout.lossy(p)
+    if backend == "native" and not native.forced_python():
+        try:
+            ode, contact = externals(line, lossy)
+        except native.NativeUnavailable as exc:
+            print(f"pumptrack: the free line runs on CasADi's SX: {exc}", file=sys.stderr)
+        else:
+            pm = ca.DM(p)
+            x, u = ca.MX.sym("x", layout.N_LINE_STATE), ca.MX.sym("u", layout.N_LINE_INPUT)
+            fn = ca.Function("ode", [x, u], [ode(x, u, pm)], ["x", "u"], ["xdot"])
+            return fn, lambda w, v: ode(w, v, pm), lambda w, v: contact(w, v, pm), ca.MX, "native"
+    ode, contact = point_functions(line, lossy)
+    fn = line_rhs(params, line)
+    return fn, lambda w, v: ode(w, v, p), lambda w, v: contact(w, v, p), ca.SX, "python"
 
 
 def line_rhs(params: Params, line: SurfaceLine) -> ca.Function:
-    """(x[7], u[2]) -> x'[7] on a free line (module docstring)."""
-    x = ca.SX.sym("x", layout.N_LINE_STATE)
-    u = ca.SX.sym("u", layout.N_LINE_INPUT)
+    """(x[7], u[2]) -> x'[7] on a free line (module docstring), SX."""
     p = params.as_array()
-    kernel = getattr(generated_module(), layout.dynamics_kernel("rhs", p))
-    ground = kernel(_ground(x, u), _jet(line, x), list(p), ca)
-    w, ds = layout.LINE_W, x[1]
-    carried = [x[w + 1] * ds, x[w + 2] * ds, u[1] * ds]
-    return ca.Function("ode", [x, u], [ca.vertcat(*ground, *carried)], ["x", "u"], ["xdot"])
+    ode, _ = point_functions(line, layout.lossy(p))
+    x, u = ca.SX.sym("x", layout.N_LINE_STATE), ca.SX.sym("u", layout.N_LINE_INPUT)
+    return ca.Function("ode", [x, u], [ode(x, u, p)], ["x", "u"], ["xdot"])
 
 
-def line_functions(params: Params, h: float, line: SurfaceLine) -> ModelFunctions:
-    """The ODE, its RK4 step and the horizons on a free line (SX, backend "python")."""
-    return sx_functions(line_rhs(params, line), h)
+def line_functions(
+    params: Params, h: float, line: SurfaceLine, backend: str = "native"
+) -> ModelFunctions:
+    """The ODE, its RK4 step and the horizons on a free line."""
+    fn, _, _, sym, ran = _points(params, line, backend)
+    return functions_of(fn, h, ran, sym)
 
 
-def line_path_step(params: Params, h: float, line: SurfaceLine, free: bool = False) -> ca.Function:
-    """The contact quantities on the four RK4 stages, as casadi_model.path_step, on the line."""
-    p = list(params.as_array())
-
-    def contact(w: ca.SX, u: ca.SX) -> list:
-        return generated_module().contact(_ground(w, u), _jet(line, w), p, ca)
-
-    return sx_path_step(line_rhs(params, line), contact, h, free)
+def line_path_step(
+    params: Params, h: float, line: SurfaceLine, free: bool = False, backend: str = "native"
+) -> ca.Function:
+    """The path quantities on the four RK4 stages, as casadi_model.path_step, on the line."""
+    fn, _, contact, sym, _ = _points(params, line, backend)
+    return stage_path_step(fn, lambda w, v: ca.vertsplit(contact(w, v)), h, free, sym)
 
 
 def line_energy(params: Params, line: SurfaceLine) -> ca.Function:
     """(x[7]) -> (kinetic, potential) [J] on the line, from the generated kinematics kernel."""
     x = ca.SX.sym("x", layout.N_LINE_STATE)
     blocks = layout.KERNEL_OUTPUTS["kinematics"]
-    z = _ground(x, ca.SX.zeros(layout.N_LINE_INPUT))
-    out = generated_module().kinematics(z, _jet(line, x), list(params.as_array()), ca)
+    w = layout.LINE_W
+    z = [x[i] for i in range(layout.N_STATE)] + [0.0]
+    jet = line.jet(x[0], x[w], x[w + 1], x[w + 2])
+    out = generated_module().kinematics(z, jet, list(params.as_array()), ca)
     energies = [out[blocks[k][0]] for k in ("kinetic", "potential")]
     return ca.Function("line_energy", [x], energies, ["x"], ["kinetic", "potential"])
 

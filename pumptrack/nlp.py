@@ -269,7 +269,9 @@ def _model(settings: OcpSettings, backend: str) -> tuple[ModelFunctions, Callabl
         return model_functions(params, h, backend, settings.track), lambda free: path_step(
             params, h, backend, settings.track, free=free
         )
-    return line_functions(params, h, line), lambda free: line_path_step(params, h, line, free)
+    return line_functions(params, h, line, backend), lambda free: line_path_step(
+        params, h, line, free, backend
+    )
 
 
 def _bounds(settings: OcpSettings, objective: objectives.Objective, st: shooting.Stages):

@@ -117,7 +117,12 @@ def test_the_papers_free_line_goes_further_than_its_own():
     settings = OcpSettings()
     fixed = ocp.solve(settings)
     free_settings = settings.with_(line="free")
-    result = nlp.solve(free_settings, "python", Guess(x=fixed.x, u=fixed.u))
+    result = nlp.solve(free_settings, "native", Guess(x=fixed.x, u=fixed.u))
+    assert result.backend == "native"  # the point functions compiled (pumptrack.line_native)
+    python = nlp.solve(free_settings, "python", Guess(x=fixed.x, u=fixed.u))
+    assert python.backend == "python" and python.iterations == result.iterations
+    assert python.objective == pytest.approx(result.objective, rel=1e-12)
+    np.testing.assert_allclose(python.x, result.x, rtol=0, atol=1e-9)
     line = free_line(settings.track)
     assert result.success and result.max_defect < 1e-9
     assert result.x.shape == (settings.N + 1, layout.N_LINE_STATE)
@@ -132,6 +137,27 @@ def test_the_papers_free_line_goes_further_than_its_own():
     assert result.line_input is not None
     assert np.max(np.abs(result.line_input)) <= line.jerk + 1e-9
     assert result.x[:, 1].min() >= -1e-9
+
+
+def test_the_free_lines_c_is_the_same_whatever_the_hash_seed():
+    """CasADi's C of the line's point functions (pumptrack.line_native) is byte-identical
+    across interpreters with different hash seeds: its cache key and build reproduce."""
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import hashlib; from pumptrack import tracks; "
+        "from pumptrack.line_native import source; "
+        "from pumptrack.tracks.surface_line import free_line; "
+        "print(hashlib.sha256(source(free_line(tracks.load('paper')), True).encode()).hexdigest())"
+    )
+    digests = {
+        subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                       env={**os.environ, "PYTHONHASHSEED": seed}).stdout.strip()
+        for seed in ("0", "1", "12345")
+    }  # fmt: skip
+    assert len(digests) == 1 and len(next(iter(digests))) == 64
 
 
 def test_a_free_line_needs_a_surface_with_a_strip():

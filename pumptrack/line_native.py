@@ -1,0 +1,119 @@
+"""A free line's kernels as native code: CasADi's own C of the line's ODE and contact forces.
+
+A free line has no generated kernels of ours: its jet is CasADi's total derivative of the
+surface (:mod:`pumptrack.tracks.surface_line`). Its two point functions, the ODE
+``(x[7], u[2], p) -> x'`` and the contact quantities ``(x, u, p) -> Q`` (layout.PATH_QUANTITIES),
+with their Jacobians, reverse derivatives and the Jacobians of those (what an NLP's exact
+Hessian needs), go through CasADi's code generator into one self-contained C file, compiled
+once per track (its data and parameter values) and kind (with or without losses) into the
+cache and loaded as CasADi external functions; the RK4 step around them is CasADi's (MX).
+The model's parameters p are an input, so one compile serves every rider and every h.
+
+Measured on the paper's torus (IPOPT, N = 500): the ideal free line 8.75 -> 2.08 s, the
+realistic (trained rider) 104.6 -> 10.2 s, the same optimum to 1e-14 relative. Generating the
+whole RK4 step instead gave 11 MB of C, 160 s to compile at -O1; the point functions are 0.96 MB,
+7.6 s at -O1 (11.5 s at -O2).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import casadi as ca
+
+from pumptrack import layout, native
+from pumptrack.native_build import EXT_SUFFIX, compiler
+from pumptrack.sources import generated_module
+from pumptrack.tracks.surface_line import SurfaceLine
+
+#: The compiler's flags for the generated C (module docstring: -O1 compiles in two thirds of
+#: -O2's time for code of this size).
+FLAGS = ("-shared", "-fPIC", "-O1", "-g0", "-fno-math-errno")
+ODE, CONTACT = "line_ode", "line_contact"
+
+
+def _ground(x: ca.SX, u: ca.SX) -> list:
+    """The ground model's point z = (s, s', l, l', u) of a free line's state and inputs."""
+    return [x[i] for i in range(layout.N_STATE)] + [u[0]]
+
+
+def _jet(line: SurfaceLine, x: ca.SX) -> list:
+    w = layout.LINE_W
+    return line.jet(x[0], x[w], x[w + 1], x[w + 2])
+
+
+def point_functions(line: SurfaceLine, lossy: bool) -> tuple[ca.Function, ca.Function]:
+    """(x[7], u[2], p) -> x'[7] and (x, u, p) -> the path quantities on the free line, SX:
+    the generated ``rhs`` (``rhs_lossy`` with losses) and ``contact`` kernels on the line's
+    jet, the line's own rows after the ground's (:mod:`pumptrack.line_model`)."""
+    x = ca.SX.sym("x", layout.N_LINE_STATE)
+    u = ca.SX.sym("u", layout.N_LINE_INPUT)
+    p = ca.SX.sym("p", layout.N_PARAMS)
+    gen, params, jet = generated_module(), [p[i] for i in range(layout.N_PARAMS)], _jet(line, x)
+    ground = getattr(gen, "rhs_lossy" if lossy else "rhs")(_ground(x, u), jet, params, ca)
+    w, ds = layout.LINE_W, x[1]
+    carried = [x[w + 1] * ds, x[w + 2] * ds, u[1] * ds]
+    ode = ca.Function(ODE, [x, u, p], [ca.vertcat(*ground, *carried)], ["x", "u", "p"], ["xdot"])
+    contact = gen.contact(_ground(x, u), jet, params, ca)
+    blocks = layout.KERNEL_OUTPUTS["contact"]
+    q = ca.vertcat(*[contact[blocks[name][0]] for name in layout.PATH_QUANTITIES])
+    return ode, ca.Function(CONTACT, [x, u, p], [q], ["x", "u", "p"], ["Q"])
+
+
+def source(line: SurfaceLine, lossy: bool) -> str:
+    """The C text of the point functions and their derivatives (CasADi's code generator)."""
+    cg = ca.CodeGenerator("pt_line.c", {"with_header": False})
+    for f in point_functions(line, lossy):
+        adjoint = f.reverse(1)
+        for g in (f, f.jacobian(), adjoint, adjoint.jacobian()):
+            cg.add(g)
+    with tempfile.TemporaryDirectory() as tmp:
+        cg.generate(tmp + "/")
+        return (Path(tmp) / "pt_line.c").read_text(encoding="utf-8")
+
+
+def _compile(text: str, folder: Path) -> Path:
+    """Compile the C text into ``folder`` (published whole, as pumptrack.native does)."""
+    target = folder / f"pt_line{EXT_SUFFIX}"
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix="build-", dir=folder.parent))
+    try:
+        (tmp / "pt_line.c").write_text(text, encoding="utf-8")
+        cmd = [*compiler(), *FLAGS, str(tmp / "pt_line.c"), "-o", str(tmp / target.name), "-lm"]
+        proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+        if proc.returncode != 0:
+            raise native.NativeUnavailable(f"the free line's C build failed: {proc.stderr.strip()}")
+        try:
+            tmp.rename(folder)
+        except OSError:  # another process published first; its library is as good as ours
+            pass
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return target
+
+
+#: The loaded externals by library, so that CasADi keeps each derivative level loaded.
+_LOADED: dict[Path, tuple[ca.Function, ca.Function]] = {}
+
+
+def externals(line: SurfaceLine, lossy: bool) -> tuple[ca.Function, ca.Function]:
+    """The point functions as CasADi externals of their compiled C (compiled on first use, said
+    on stderr); raises native.NativeUnavailable without a compiler or when the build fails."""
+    text = source(line, lossy)
+    key = hashlib.sha256((text + repr((FLAGS, compiler()))).encode()).hexdigest()[:24]
+    folder = native.cache_root() / "lines" / key
+    target = folder / f"pt_line{EXT_SUFFIX}"
+    if not target.is_file():
+        if shutil.which(compiler()[0]) is None:
+            raise native.NativeUnavailable("no C compiler found for the free line's kernels")
+        print(f"pumptrack: compiling the free line's kernels of track '{line.track.name}' "
+              "(once per track, about 10 s) ...", file=sys.stderr, flush=True)  # fmt: skip
+        target = _compile(text, folder)
+    if target not in _LOADED:
+        _LOADED[target] = (ca.external(ODE, str(target)), ca.external(CONTACT, str(target)))
+    return _LOADED[target]
