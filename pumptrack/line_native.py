@@ -9,10 +9,11 @@ once per track (its data and parameter values) and kind (with or without losses)
 cache and loaded as CasADi external functions; the RK4 step around them is CasADi's (MX).
 The model's parameters p are an input, so one compile serves every rider and every h.
 
-Measured on the paper's torus (IPOPT, N = 500): the ideal free line 8.75 -> 2.08 s, the
-realistic (trained rider) 104.6 -> 10.2 s, the same optimum to 1e-14 relative. Generating the
-whole RK4 step instead gave 11 MB of C, 160 s to compile at -O1; the point functions are 0.96 MB,
-7.6 s at -O1 (11.5 s at -O2).
+Measured on the paper's torus (IPOPT, N = 500): the ideal free line 8.75 -> 1.84 s, the
+realistic (trained rider) 104.6 -> 12.0 s, the same optimum to 1e-14 relative. Generating the
+whole RK4 step instead gave 11 MB of C, 160 s to compile at -O1; the point functions are 0.77 MB,
+7.6 s at -O1 (11.5 s at -O2). A banked ribbon's are larger (the oval's 7.2 MB: the across
+direction normalised, differentiated three times), compiled at -O0 (:data:`OPTIMISE_BELOW`).
 """
 
 from __future__ import annotations
@@ -31,9 +32,12 @@ from pumptrack.native_build import EXT_SUFFIX, compiler
 from pumptrack.sources import generated_module
 from pumptrack.tracks.surface_line import SurfaceLine
 
-#: The compiler's flags for the generated C (module docstring: -O1 compiles in two thirds of
-#: -O2's time for code of this size).
-FLAGS = ("-shared", "-fPIC", "-O1", "-g0", "-fno-math-errno")
+#: The compiler's flags for the generated C, and the optimisation by the C's size: gcc's -O1
+#: grows faster than the code. Measured: the paper's torus (0.77 MB) -O1 7.6 s, -O0 faster to
+#: compile but its realistic solve 12.0 -> 18.5 s (ideal 1.84 -> 2.76 s); the oval's ribbon
+#: (7.2 MB) -O1 199 s, -O0 11.4 s.
+FLAGS = ("-shared", "-fPIC", "-g0", "-fno-math-errno")
+OPTIMISE_BELOW = 2_000_000  #: -O1 below this many characters of C, -O0 above
 ODE, CONTACT = "line_ode", "line_contact"
 
 
@@ -84,7 +88,9 @@ def _compile(text: str, folder: Path) -> Path:
     tmp = Path(tempfile.mkdtemp(prefix="build-", dir=folder.parent))
     try:
         (tmp / "pt_line.c").write_text(text, encoding="utf-8")
-        cmd = [*compiler(), *FLAGS, str(tmp / "pt_line.c"), "-o", str(tmp / target.name), "-lm"]
+        level = "-O1" if len(text) < OPTIMISE_BELOW else "-O0"
+        c_file, out = str(tmp / "pt_line.c"), str(tmp / target.name)
+        cmd = [*compiler(), *FLAGS, level, c_file, "-o", out, "-lm"]
         proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
         if proc.returncode != 0:
             raise native.NativeUnavailable(f"the free line's C build failed: {proc.stderr.strip()}")
@@ -105,14 +111,18 @@ def externals(line: SurfaceLine, lossy: bool) -> tuple[ca.Function, ca.Function]
     """The point functions as CasADi externals of their compiled C (compiled on first use, said
     on stderr); raises native.NativeUnavailable without a compiler or when the build fails."""
     text = source(line, lossy)
-    key = hashlib.sha256((text + repr((FLAGS, compiler()))).encode()).hexdigest()[:24]
+    key = hashlib.sha256((text + repr((FLAGS, OPTIMISE_BELOW, compiler()))).encode()).hexdigest()[
+        :24
+    ]
     folder = native.cache_root() / "lines" / key
     target = folder / f"pt_line{EXT_SUFFIX}"
     if not target.is_file():
         if shutil.which(compiler()[0]) is None:
             raise native.NativeUnavailable("no C compiler found for the free line's kernels")
+        size = len(text) / 1e6
         print(f"pumptrack: compiling the free line's kernels of track '{line.track.name}' "
-              "(once per track, about 10 s) ...", file=sys.stderr, flush=True)  # fmt: skip
+              f"({size:.1f} MB of C, once per track: 10 to 20 s) ...", file=sys.stderr,
+              flush=True)  # fmt: skip
         target = _compile(text, folder)
     if target not in _LOADED:
         _LOADED[target] = (ca.external(ODE, str(target)), ca.external(CONTACT, str(target)))

@@ -39,7 +39,7 @@ def _names(line: SurfaceLine) -> list[tuple[str, str]]:
     w, s = line.coordinate, line.track.coordinate
     s_unit = result_files.coordinate_unit(line.track)
     return [
-        (w, f"the surface coordinate {w}, as in the track file"),
+        (w, line.unit),
         (f"d{w}_d{s}", f"{w}/{s_unit}"),
         (f"d2{w}_d{s}2", f"{w}/{s_unit}^2"),
         (f"d3{w}_d{s}3", f"{w}/{s_unit}^3 (empty on the last row)"),

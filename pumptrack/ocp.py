@@ -27,6 +27,21 @@ from pumptrack.nlp import Nlp, OcpResult, build_nlp
 from pumptrack.problem import OcpSettings
 
 
+def fixed_line_start(
+    settings: OcpSettings, backend: str, progress: Callable[[str], None] | None
+) -> Guess:
+    """A free line's start: the optimum on the file's path, which the free line holds as one of
+    its candidates (from the objective's own guess the oval's realistic distance stopped at a
+    worse local optimum than the fixed line's, J -1445 after 77 iterations against -1484.29);
+    the objective's guess if that solve fails."""
+    if progress:
+        progress("pumptrack: the free line starts from the optimum on the track file's path ...")
+    fixed = solve(settings.with_(line="fixed"), backend, None, progress)
+    if not fixed.success:
+        return initial_guess(settings, backend)
+    return Guess(fixed.x, fixed.u, T=fixed.T if settings.free_time else None)
+
+
 def solve(
     settings: OcpSettings | None = None,
     backend: str = "native",
@@ -48,7 +63,9 @@ def solve(
         raise ValueError("solve: settings differ from the prebuilt nlp's settings")
     nlp = nlp or build_nlp(settings, backend, progress, **overrides)
     settings = nlp.settings
-    if guess is None:
+    if guess is None and settings.line == "free":
+        guess = fixed_line_start(settings, backend, progress)
+    elif guess is None:
         guess = initial_guess(settings, nlp.backend)
     elif not isinstance(guess, Guess):
         guess = Guess(*guess)

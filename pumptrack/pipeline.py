@@ -13,7 +13,6 @@ from pumptrack import guide, passive, results, steady, steady_summary
 from pumptrack.evaluation import Evaluation, evaluate_solution
 from pumptrack.guess import Guess
 from pumptrack.guide import Guide
-from pumptrack.initial_guesses import initial_guess
 from pumptrack.nlp import OcpResult, build_nlp
 from pumptrack.ocp import solve
 from pumptrack.passive import PassiveRun
@@ -94,6 +93,5 @@ def _solve(
         f"pumptrack: NLP built in {nlp.build_seconds:.2f} s on the {nlp.backend} backend; "
         f"solving the {settings.objective} problem with {solver}"
     )
-    guess = guess if guess is not None else initial_guess(settings, nlp.backend)
-    result = solve(settings, guess=guess, nlp=nlp, progress=progress)
+    result = solve(settings, backend, guess, progress, nlp)  # no guess: the objective's own
     return result, None

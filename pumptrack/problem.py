@@ -291,10 +291,11 @@ class OcpSettings:
         if self.line == "fixed":
             return
         spec = self.track.spec
-        if spec.geometry != "surface" or spec.line_strip is None:
+        if spec.line_strip is None:
             raise ValueError(
-                f"--line free needs a surface track with a line_strip; '{self.track.name}' "
-                + ("has none" if spec.geometry == "surface" else f"is a {spec.geometry} track")
+                "--line free needs a surface track with a line_strip or a centreline track "
+                f"with a width; '{self.track.name}' "
+                + ("is sampled" if spec.geometry == "samples" else "has none")
             )
         if self.objective not in FREE_LINE_OBJECTIVES:
             raise ValueError(f"--line free takes the objectives {', '.join(FREE_LINE_OBJECTIVES)}, "

@@ -39,8 +39,12 @@ def _provided() -> np.ndarray:
     return mask
 
 
-def test_the_line_on_the_files_path_has_the_tracks_jet(line):
-    """w(s) = the paper's theta(phi) with its derivatives: the jet is the track's own."""
+@pytest.mark.parametrize("name", ["paper", "oval"])
+def test_the_line_on_the_files_path_has_the_tracks_jet(name):
+    """w(s) = the paper's theta(phi) with its derivatives, or the oval's centreline (offset 0
+    across its banked ribbon): the jet is the track's own (its banked normal composed by the
+    generic jet operations, the line's by CasADi's derivatives of the ribbon)."""
+    line = free_line(tracks.load(name))
     jet = _jet_function(line)
     s = np.linspace(0.0, 2 * np.pi, 13)
     path = line.path(s)
@@ -83,14 +87,16 @@ def test_on_the_files_path_the_free_line_moves_as_the_fixed_one(line):
         np.testing.assert_allclose(got[4:], x4[1] * np.r_[x7[5:], v], rtol=1e-15, atol=0)
 
 
-def _energy_drift(line, h: float, seed: int = 3) -> tuple[float, float]:
-    """max |E(t) - E(0)| / E(0) over 2 s with u = 0 on a line whose v switches every 0.1 s at
-    random, and the smallest s' on the way."""
+def _energy_drift(
+    line, h: float, seed: int = 3, start: tuple[float, float] = (1.0, np.pi / 2), jerk=3.0
+) -> tuple[float, float]:
+    """max |E(t) - E(0)| / E(0) over 2 s with u = 0 from s' and w ``start`` on a line whose v
+    switches every 0.1 s at random within +-``jerk``, and the smallest s' on the way."""
     params = Params()
-    step = line_functions(params, h, line).step
+    step = line_functions(params, h, line, "python").step
     energy = line_energy(params, line)
-    v = np.random.default_rng(seed).uniform(-3.0, 3.0, 20)
-    x = np.array([0.0, 1.0, 0.45, 0.0, np.pi / 2, 0.0, 0.0])
+    v = np.random.default_rng(seed).uniform(-jerk, jerk, 20)
+    x = np.array([0.0, start[0], 0.45, 0.0, start[1], 0.0, 0.0])
     e0 = float(sum(energy(x)))
     drift, slowest = 0.0, x[1]
     for k in range(round(2.0 / h)):
@@ -108,6 +114,16 @@ def test_the_energy_is_conserved_along_any_chosen_line_to_the_integrators_order(
     assert slowest > 0.3  # the bike rolls forward all along: the line is a curve w(s)
     assert coarse < 1e-5  # measured 2.4e-7 (1.0e-3 J of 4.2 kJ): RK4's error at h = 0.01 s
     assert 12 < coarse / fine < 20  # measured 15.5; 15.7 from 0.005 to 0.0025 s
+
+
+def test_the_energy_is_conserved_across_a_banked_ribbon():
+    """The same on the oval's banked ribbon, the offset swinging within its 2 m width."""
+    line = free_line(tracks.load("oval"))
+    coarse, slowest = _energy_drift(line, 0.01, start=(1.5, 0.0), jerk=2.0)
+    fine, _ = _energy_drift(line, 0.005, start=(1.5, 0.0), jerk=2.0)
+    assert slowest > 0.3
+    assert coarse < 1e-5
+    assert 12 < coarse / fine < 20
 
 
 @pytest.mark.slow
@@ -161,12 +177,33 @@ def test_the_free_lines_c_is_the_same_whatever_the_hash_seed():
 
 
 def test_a_free_line_needs_a_surface_with_a_strip():
-    with pytest.raises(ValueError, match="needs a surface track with a line_strip; 'oval' is a"):
-        OcpSettings(track=tracks.load("oval"), line="free")
+    with pytest.raises(ValueError, match="a centreline track with a width; 'rollers' has none"):
+        OcpSettings(track=tracks.load("rollers"), line="free")
     with pytest.raises(ValueError, match="line must be one of"):
         OcpSettings(line="wavy")
     with pytest.raises(ValueError, match="--line free is solved by IPOPT"):
         OcpSettings(line="free", solver="fatrop")
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        (
+            "width = 2.0",
+            "width = 2.0\nline_strip = [0.0, 1.0]",
+            "'line_strip': applies to a surface",
+        ),
+        ("line_jerk = 200.0", "", "'line_jerk': is required with width"),
+        ("width = 2.0", "width = -2.0", "'width': must be positive and finite \\[m\\], got -2"),
+    ],
+)
+def test_bad_widths_are_refused_in_one_line(tmp_path, old, new, message):
+    text = (tracks.BUILTIN_TRACKS / "oval.toml").read_text().replace(old, new, 1)
+    path = tmp_path / "oval.toml"
+    path.write_text(text)
+    with pytest.raises(TrackError, match=message) as err:
+        free_line(tracks.load(str(path)))
+    assert "\n" not in str(err.value)
 
 
 def _paper_with(tmp_path, strip: str, jerk: str | None = '"4*pi"'):
@@ -189,6 +226,7 @@ def _paper_with(tmp_path, strip: str, jerk: str | None = '"4*pi"'):
     ],
 )
 def test_bad_strips_are_refused_in_one_line(tmp_path, strip, jerk, message):
+    """Each refusal names the key and the problem in one line."""
     path = _paper_with(tmp_path, strip, jerk)
     with pytest.raises(TrackError, match=message) as err:
         free_line(tracks.load(str(path)))
@@ -237,11 +275,11 @@ def test_solve_line_free_writes_the_line_beside_the_files_path(tmp_path, capsys)
     assert "free line: w in [0, 1.571]" in capsys.readouterr().out
 
 
-def test_solve_line_free_on_a_centreline_track_is_refused_in_one_line(tmp_path, capsys):
+def test_solve_line_free_on_a_track_without_a_strip_is_refused_in_one_line(tmp_path, capsys):
     from pumptrack import solve
 
-    args = ["--track", "oval", "--line", "free", "--quiet", "--out", str(tmp_path)]
+    args = ["--track", "rollers", "--line", "free", "--quiet", "--out", str(tmp_path)]
     assert solve.main(args) == 2
     err = capsys.readouterr().err.strip()
-    assert "--line free needs a surface track with a line_strip" in err
+    assert "--line free needs a surface track with a line_strip or a centreline" in err
     assert "\n" not in err

@@ -7,9 +7,11 @@ Keys (see the README for a worked file):
 - One geometry: ``surface = [x, y, z]`` in (s, ``surface_coordinate``) with ``path = "w(s)"``;
   or ``centreline = [x, y, z]`` in s with ``bank = "beta(s)"`` [rad]; or ``samples = "file.csv"``
   (columns ``s,x,y,z`` and optionally ``bank`` or ``nx,ny,nz``) with ``harmonics``.
-- ``line_strip = [w_min, w_max]`` and ``line_jerk`` (a surface only): the strip of the surface
-  coordinate a free line (``--line free``) may use, and the bound on |d^3 w / ds^3| of the line
-  w(s) (:mod:`pumptrack.tracks.surface_line`).
+- ``line_strip = [w_min, w_max]`` (a surface) or ``width`` (a centreline: the banked ribbon's
+  width, m) and ``line_jerk``: the strip of the surface coordinate a free line
+  (``--line free``) may use (on a centreline the offset w across the ribbon, within
+  [-width/2, width/2]), and the bound on |d^3 w / ds^3| of the line w(s)
+  (:mod:`pumptrack.tracks.surface_line`).
 - ``rider``: "normal" (default), "vertical", "samples" (the CSV's nx,ny,nz) or three expressions.
   ``flip_normal`` reverses the surface normal, which otherwise points up at the start.
 - ``[parameters]`` (numbers, overridable at run time), ``[units]``, ``[definitions]`` (named
@@ -50,7 +52,7 @@ MODELS = ("realistic", "ideal")
 KEYS = (
     "name", "description", "coordinate", "closed", "lap", "length", *GEOMETRIES,
     "surface_coordinate", "path", "bank", "harmonics", "rider", "flip_normal",
-    "line_strip", "line_jerk", "parameters", "units", "definitions", "defaults",
+    "line_strip", "width", "line_jerk", "parameters", "units", "definitions", "defaults",
 )  # fmt: skip
 
 
@@ -82,8 +84,9 @@ class TrackSpec:
     units: dict[str, str]
     definitions: dict[str, str]
     defaults: dict[str, Any]
-    #: a free line's strip [w_min, w_max] in the surface coordinate, and the bound on
-    #: |d^3 w / ds^3| (``--line free``; None: the file leaves no line free)
+    #: a free line's strip [w_min, w_max] in the surface coordinate (a centreline's
+    #: [-width/2, width/2] across its banked ribbon), and the bound on |d^3 w / ds^3|
+    #: (``--line free``; None: the file leaves no line free)
     line_strip: tuple[str, str] | None
     line_jerk: str | None
     digest: str = field(repr=False)  #: SHA-256 of the file's data (and of its samples file)
@@ -139,20 +142,29 @@ def _triple(data: dict, key: str, source: str) -> tuple[str, str, str] | None:
 
 
 def _strip(data: dict, source: str, geometry: str) -> tuple[tuple[str, str] | None, str | None]:
-    """``line_strip`` (two expressions) and ``line_jerk`` (one): both or neither, on a surface."""
-    present = [k for k in ("line_strip", "line_jerk") if k in data]
+    """A free line's strip and ``line_jerk``: on a surface ``line_strip`` (two expressions), on
+    a centreline ``width`` (the strip [-width/2, width/2] across the banked ribbon, m); the
+    jerk bound with either, and neither without it."""
+    own = "line_strip" if geometry == "surface" else "width"
+    present = [k for k in ("line_strip", "width", "line_jerk") if k in data]
     if not present:
         return None, None
-    if geometry != "surface":
-        raise _fail(source, present[0], "applies to a surface geometry only")
-    if len(present) == 1:
-        other = "line_jerk" if present[0] == "line_strip" else "line_strip"
-        raise _fail(source, other, f"is required with {present[0]}")
+    wrong = next((k for k in present if k in ("line_strip", "width") and k != own), None)
+    if wrong is not None:
+        needs = "surface" if wrong == "line_strip" else "centreline"
+        raise _fail(source, wrong, f"applies to a {needs} geometry only")
+    if own not in data or "line_jerk" not in data:
+        missing, given = (own, "line_jerk") if own not in data else ("line_jerk", own)
+        raise _fail(source, missing, f"is required with {given}")
+    jerk = _expression(data, "line_jerk", source)
+    if own == "width":
+        width = _expression(data, "width", source)
+        assert width is not None and jerk is not None  # present, and TOML has no null
+        return (f"-({width})/2", f"({width})/2"), jerk
     value = data["line_strip"]
     if not (isinstance(value, list) and len(value) == 2):
         raise _fail(source, "line_strip", "must be a list of two expressions [w_min, w_max]")
     lo, hi = (_expression({"line_strip": v}, "line_strip", source) for v in value)
-    jerk = _expression(data, "line_jerk", source)
     assert lo is not None and hi is not None and jerk is not None  # present, TOML has no null
     return (lo, hi), jerk
 

@@ -1,7 +1,10 @@
-"""A free line on a surface track: the line w(s) across the surface, its jet, the file's path.
+"""A free line on a track: the line w(s) across the surface, its jet, the file's path.
 
 A ``surface`` track puts the bike on ``g(s, w(s))`` with the file's path ``w(s)``; a free line
-(``--line free``) lets the rider choose ``w(s)`` within the file's ``line_strip``. The line stays
+(``--line free``) lets the rider choose ``w(s)`` within the file's ``line_strip``. A
+``centreline`` + ``bank`` track is the banked ribbon ``g = c(s) + w a(s)``, ``a`` across it
+(:func:`pumptrack.tracks.symbolic.across`), the file's line ``w = 0`` and the strip
+``[-width/2, width/2]`` of its ``width`` [m]. The line stays
 a curve on the surface, a function of s: its derivatives in s, ``w' = dw/ds`` and
 ``w'' = d^2w/ds^2``, are states that ride along with s (:mod:`pumptrack.line_model`), and the
 mechanics see the line only through its jet, as they see any path. Along the line the jet's
@@ -35,6 +38,8 @@ from pumptrack.tracks.track import Track
 LINE_JET_ORDER = 2
 #: The file's path's derivatives the guess reads: w, w', w'' and w'''.
 PATH_ORDER = 3
+#: w's name on a centreline track: the offset across its banked ribbon [m], left positive.
+OFFSET_NAME = "offset"
 
 
 @dataclass(frozen=True)
@@ -51,8 +56,14 @@ class SurfaceLine:
 
     @property
     def coordinate(self) -> str:
-        """The name of the surface coordinate (e.g. theta's w)."""
-        return self.track.spec.surface_coordinate
+        """The name of w: a surface's coordinate (the paper's w), a centreline's "offset"."""
+        spec = self.track.spec
+        return spec.surface_coordinate if spec.geometry == "surface" else OFFSET_NAME
+
+    @property
+    def unit(self) -> str:
+        """The unit of w: as in the track file (a surface), m (a centreline's offset)."""
+        return "m" if self.coordinate == OFFSET_NAME else f"the track file's {self.coordinate}"
 
     def jet(self, s: ca.SX, w: ca.SX, dw: ca.SX, ddw: ca.SX) -> list:
         """The jet (layout.N_JET entries) of the line at s, to order LINE_JET_ORDER with the
@@ -97,6 +108,36 @@ class SurfaceLine:
         return np.asarray(out, float).T.reshape(points.shape[0], layout.N_JET)
 
 
+def _sx(off, exprs, s: ca.SX, w: ca.SX, q: list[float]) -> ca.SX:
+    """SymPy expressions of (s, w, parameters) as SX, their common parts shared (lambdify's
+    CSE: without it each repeated sub-expression is a node of its own)."""
+    import sympy as sp  # lazy: as in _build
+
+    ns = [_casadi_namespace(), "math"]
+    return ca.vertcat(*sp.lambdify((off.s, off.w, off.params), list(exprs), ns, cse=True)(s, w, q))
+
+
+def _geometry(off, q: list[float], s_grid: FloatArray, w_grid: FloatArray) -> ca.Function:
+    """(s, w) -> (g, unit rider direction, unit surface normal): the normal g_s x g_w, signed
+    up where the file's path (w_grid at s_grid) is first not level, as a surface track's
+    (:func:`pumptrack.tracks.symbolic.upward_sign`)."""
+    from pumptrack.tracks import symbolic  # lazy: it imports SymPy
+
+    s, w = ca.SX.sym("s"), ca.SX.sym("w")
+    g = _sx(off, off.g, s, w, q)
+    normal = ca.cross(ca.jacobian(g, s), ca.jacobian(g, w))
+    z = ca.Function("normal_z", [s, w], [normal[2]]).map(s_grid.size)
+    up = symbolic.upward_sign(np.asarray(z(s_grid[None, :], w_grid[None, :])).ravel(),
+                              off.flip_normal)  # fmt: skip
+    normal = up * normal / ca.norm_2(normal)
+    if off.rider is None:
+        rider = normal
+    else:
+        rider = _sx(off, off.rider, s, w, q)
+        rider = rider if off.rider_unit else rider / ca.norm_2(rider)
+    return ca.Function("line_geometry", [s, w], [ca.vertcat(g, rider, normal)], ["s", "w"], ["g"])
+
+
 def _casadi_namespace() -> dict:
     """The track expressions' functions as CasADi's, for sympy.lambdify."""
     return {name: getattr(ca, name) for name in FUNCTION_NAMES}
@@ -125,27 +166,24 @@ def _build(track: Track) -> SurfaceLine:
     spec = track.spec
     if spec.line_strip is None or spec.line_jerk is None:
         raise TrackError(
-            f"{spec.source}: a free line needs 'line_strip' and 'line_jerk' in the track file "
-            "(a surface track's strip of the surface coordinate and the bound on d^3w/ds^3)"
+            f"{spec.source}: a free line needs 'line_strip' (a surface) or 'width' (a "
+            "centreline) and 'line_jerk' in the track file (the strip across and the bound on "
+            "d^3w/ds^3)"
         )
     values = track.parameters
-    lo, hi = (evaluate(t, values, spec.where("line_strip")) for t in spec.line_strip)
+    key = "line_strip" if spec.geometry == "surface" else "width"
+    lo, hi = (evaluate(t, values, spec.where(key)) for t in spec.line_strip)
     jerk = evaluate(spec.line_jerk, values, spec.where("line_jerk"))
     if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
         raise TrackError(
-            f"{spec.where('line_strip')}: must be [w_min, w_max] with w_min < w_max, "
-            f"got [{lo:g}, {hi:g}]"
+            f"{spec.where(key)}: must be [w_min, w_max] with w_min < w_max, got [{lo:g}, {hi:g}]"
+            if key == "line_strip"
+            else f"{spec.where(key)}: must be positive and finite [m], got {hi - lo:g}"
         )
     if not (np.isfinite(jerk) and jerk > 0):
         raise TrackError(f"{spec.where('line_jerk')}: must be positive and finite, got {jerk:g}")
     off = symbolic.off_path(spec, values)
-    rider = off.rider if off.rider_unit else off.rider / sp.sqrt(off.rider.dot(off.rider))
-    normal = off.normal / sp.sqrt(off.normal.dot(off.normal))
-    exprs = [*off.g, *rider, *normal]
-    fn = sp.lambdify((off.s, off.w, off.params), exprs, modules=[_casadi_namespace(), "math"])
-    s, w = ca.SX.sym("s"), ca.SX.sym("w")
     q = [values[p.name] for p in off.params]
-    geometry = ca.Function("line_geometry", [s, w], [ca.vertcat(*fn(s, w, q))], ["s", "w"], ["g"])
     on_path = sp.sympify(symbolic.path_expression(spec))
     derivatives = [on_path]
     for _ in range(PATH_ORDER):
@@ -161,7 +199,9 @@ def _build(track: Track) -> SurfaceLine:
     if np.any(inside < lo - 1e-12) or np.any(inside > hi + 1e-12):
         spans = f"[{inside.min():g}, {inside.max():g}]"
         raise TrackError(
-            f"{spec.where('line_strip')}: the file's own path leaves the strip [{lo:g}, {hi:g}] "
+            f"{spec.where(key)}: the file's own path leaves the strip [{lo:g}, {hi:g}] "
             f"(it spans {spans})"
         )
+    s_grid = np.linspace(0.0, track.extent, symbolic.SIGN_POINTS)
+    geometry = _geometry(off, q, s_grid, path(s_grid)[:, 0])
     return SurfaceLine(track, (lo, hi), jerk, geometry, path)

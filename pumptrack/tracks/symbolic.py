@@ -145,56 +145,79 @@ def _raw(spec: TrackSpec, values: dict[str, float]) -> SymbolicTrack:
 
 @dataclass(frozen=True)
 class OffPath:
-    """A surface track off its path: the surface g(s, w), the rider part and the surface normal
-    part at (s, w), each in the coordinate, the surface coordinate and the parameters."""
+    """A track off its path: the surface g(s, w) and the rider part at (s, w), each in the
+    coordinate, the surface coordinate (a centreline's offset) and the parameters; the surface
+    normal is g_s x g_w, which :mod:`pumptrack.tracks.surface_line` forms with CasADi (SymPy's
+    derivative of a banked ribbon's normal is too large to differentiate twice more)."""
 
     s: sp.Symbol
     w: sp.Symbol
     params: tuple[sp.Symbol, ...]
     g: sp.Matrix
-    rider: sp.Matrix  #: the rider direction, unit when ``rider_unit``, else to normalise
+    #: the rider direction (unit when ``rider_unit``, else to normalise); None: the normal
+    rider: sp.Matrix | None
     rider_unit: bool
-    normal: sp.Matrix  #: g_s x g_w signed as on the path (to normalise)
+    flip_normal: bool  #: the file's flip_normal: the normal points down where first not level
+
+
+#: The offset across a centreline's banked ribbon, as a symbol [m].
+OFFSET = sp.Dummy("offset", real=True)
 
 
 def path_expression(spec: TrackSpec) -> sp.Expr:
-    """A surface track's path w(s), its definitions substituted."""
-    assert spec.path is not None
+    """A surface track's path w(s), its definitions substituted; a centreline's is w = 0 (the
+    offset across its banked ribbon)."""
+    if spec.path is None:
+        return sp.S.Zero
     return parse(spec.path, _names(spec)[0], spec.where("path"))
 
 
+def across(c: sp.Matrix, s: sp.Symbol, bank: sp.Expr) -> sp.Matrix:
+    """The unit direction across a centreline's banked ribbon: the left of the upright normal
+    turned by the bank, perpendicular to the tangent and to the banked normal."""
+    tangent = c.diff(s)
+    t = tangent / sp.sqrt(tangent.dot(tangent))
+    up = sp.Matrix([0, 0, 1]) - t[2] * t
+    n0 = up / sp.sqrt(1 - t[2] ** 2)
+    return sp.cos(bank) * n0.cross(t) - sp.sin(bank) * n0
+
+
 def off_path(spec: TrackSpec, values: dict[str, float]) -> OffPath:
-    """The surface track's geometry at any (s, w) of its surface (:class:`OffPath`).
+    """The track's geometry at any (s, w) of its surface (:class:`OffPath`): a surface's
+    g(s, w); a centreline's banked ribbon g = c(s) + w a(s) (:func:`across`), w in metres.
 
     Rider expressions that use the path must name it through the definition ``path`` names
     (the paper's ``theta``): on a free line that name is the surface coordinate.
     """
-    if spec.geometry != "surface":
-        raise TrackError(
-            f"{spec.source}: a free line needs a surface geometry, not {spec.geometry}"
-        )
-    assert spec.surface is not None and spec.path is not None
-    if isinstance(spec.rider, tuple) and spec.path not in spec.definitions:
+    if spec.geometry == "samples":
+        raise TrackError(f"{spec.source}: a free line needs a closed-form surface or centreline")
+    if (
+        isinstance(spec.rider, tuple)
+        and spec.path is not None
+        and spec.path not in spec.definitions
+    ):
         raise TrackError(
             f"{spec.where('path')}: with rider expressions a free line needs the path named by "
             'a definition (path = "theta", [definitions] theta = ...)'
         )
     names, s, params = _names(spec, free_line=True)
-    w = coordinate_symbol(spec.surface_coordinate)
-    g = _vector(spec.surface, names, spec, "surface")
-    normal = g.diff(s).cross(g.diff(w))
-    on_path = path_expression(spec)
-    extent_key = "lap" if spec.closed else "length"
-    extent = parse(spec.extent, {p.name: p for p in params}, spec.where(extent_key))
-    normal = normal * _upward_sign(spec, normal.xreplace({w: on_path}), s, params, extent, values)
+    # a centreline has no surface coordinate of its own: a symbol no name of the file can be
+    w = coordinate_symbol(spec.surface_coordinate) if spec.geometry == "surface" else OFFSET
+    if spec.geometry == "surface":
+        assert spec.surface is not None
+        g = _vector(spec.surface, names, spec, "surface")
+    else:
+        assert spec.centreline is not None
+        c = _vector(spec.centreline, names, spec, "centreline")
+        g = c + w * across(c, s, parse(spec.bank, names, spec.where("bank")))
     if spec.rider == "vertical":
         rider, unit = sp.Matrix([0, 0, 1]), True
     elif spec.rider == "normal":
-        rider, unit = normal, False
+        rider, unit = None, False
     else:
         rider = _vector(spec.rider, names, spec, "rider")  # type: ignore[arg-type]
         unit = _is_unit(rider)
-    return OffPath(s, w, params, g, rider, unit, normal)
+    return OffPath(s, w, params, g, rider, unit, spec.flip_normal)
 
 
 def _numeric(expr: sp.Matrix, s: sp.Symbol, params: tuple, values: list[float], grid) -> FloatArray:
@@ -269,12 +292,22 @@ def _upward_sign(spec: TrackSpec, normal: sp.Matrix, s, params, extent, values) 
     """+1 or -1: the surface normal's sign that points up (n_z > 0) where first not level."""
     vals = [values[p.name] for p in params]
     end = float(extent.xreplace(dict(zip(params, vals, strict=True))))
-    grid = np.linspace(0.0, end, 64)
+    grid = np.linspace(0.0, end, SIGN_POINTS)
     with np.errstate(all="ignore"):
         z = _numeric(normal, s, params, vals, grid)[:, 2]
+    return upward_sign(z, spec.flip_normal)
+
+
+#: Points over a lap (or length) where the surface normal's sign is chosen.
+SIGN_POINTS = 64
+
+
+def upward_sign(z: FloatArray, flip: bool) -> int:
+    """+1 or -1 for normals whose z components along the path are ``z`` (SIGN_POINTS of them):
+    the sign that points up where first not level, reversed by ``flip``."""
     nonzero = np.flatnonzero(np.abs(z) > 1e-6)
     sign = 1 if nonzero.size == 0 or z[nonzero[0]] > 0 else -1
-    return -sign if spec.flip_normal else sign
+    return -sign if flip else sign
 
 
 def _prepared(spec: TrackSpec, values: dict[str, float]) -> SymbolicTrack:
