@@ -283,3 +283,40 @@ def test_solve_line_free_on_a_track_without_a_strip_is_refused_in_one_line(tmp_p
     err = capsys.readouterr().err.strip()
     assert "--line free needs a surface track with a line_strip or a centreline" in err
     assert "\n" not in err
+
+
+def test_the_ribbons_product_rule_jet_is_casadis_derivative():
+    """On the oval's banked ribbon the line's jet by the product rule from the track's own jet
+    (pumptrack.tracks.ribbon) equals CasADi's total derivatives of the ribbon g = c + w a
+    (surface_line's route for any surface) at random (s, w, w', w''), to 1e-12."""
+    import dataclasses
+
+    from pumptrack.tracks import surface_line, symbolic
+
+    track = tracks.load("oval")
+    line = free_line(track)
+    assert line.ribbon_jet is not None
+    off = symbolic.off_path(track.spec, track.parameters)
+    q = [track.parameters[p.name] for p in off.params]
+    s_grid = np.linspace(0.0, track.extent, symbolic.SIGN_POINTS)
+    geometry = surface_line._geometry(off, q, s_grid, line.path(s_grid)[:, 0])
+    derived = dataclasses.replace(line, ribbon_jet=None, geometry=geometry)
+    rng = np.random.default_rng(11)
+    points = np.column_stack([rng.uniform(0, 2 * np.pi, 30), rng.uniform(-1, 1, 30),
+                              rng.uniform(-2, 2, 30), rng.uniform(-5, 5, 30)])  # fmt: skip
+    mask = _provided()
+    np.testing.assert_allclose(
+        line.jet_at(points)[:, mask], derived.jet_at(points)[:, mask], rtol=0, atol=1e-12
+    )
+
+
+@pytest.mark.slow
+def test_the_free_lines_lap_is_no_slower_than_the_files():
+    """Minimum time over the paper's lap: the free line starts from the file's line's optimum
+    (ocp.fixed_line_start) and ends faster (measured 3.9953 s against 4.1954 s)."""
+    settings = OcpSettings(objective="min-time")
+    fixed = ocp.solve(settings)
+    free = ocp.solve(settings.with_(line="free"))
+    assert fixed.success and free.success and free.max_defect < 1e-8
+    assert free.T < fixed.T - 0.05
+    assert free.x[-1, 0] == pytest.approx(settings.target, abs=1e-9)

@@ -10,7 +10,7 @@ Keys (see the README for a worked file):
 - ``line_strip = [w_min, w_max]`` (a surface) or ``width`` (a centreline: the banked ribbon's
   width, m) and ``line_jerk``: the strip of the surface coordinate a free line
   (``--line free``) may use (on a centreline the offset w across the ribbon, within
-  [-width/2, width/2]), and the bound on |d^3 w / ds^3| of the line w(s)
+  [-width/2, width/2]), and the bound on ``|d^3 w / ds^3|`` of the line w(s)
   (:mod:`pumptrack.tracks.surface_line`).
 - ``rider``: "normal" (default), "vertical", "samples" (the CSV's nx,ny,nz) or three expressions.
   ``flip_normal`` reverses the surface normal, which otherwise points up at the start.
@@ -85,7 +85,7 @@ class TrackSpec:
     definitions: dict[str, str]
     defaults: dict[str, Any]
     #: a free line's strip [w_min, w_max] in the surface coordinate (a centreline's
-    #: [-width/2, width/2] across its banked ribbon), and the bound on |d^3 w / ds^3|
+    #: [-width/2, width/2] across its banked ribbon), and the bound on ``|d^3 w / ds^3|``
     #: (``--line free``; None: the file leaves no line free)
     line_strip: tuple[str, str] | None
     line_jerk: str | None

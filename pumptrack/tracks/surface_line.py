@@ -30,6 +30,7 @@ import numpy as np
 
 from pumptrack import layout
 from pumptrack.arrays import FloatArray
+from pumptrack.tracks import ribbon
 from pumptrack.tracks.expressions import FUNCTION_NAMES, evaluate
 from pumptrack.tracks.spec import TrackError
 from pumptrack.tracks.track import Track
@@ -48,11 +49,14 @@ class SurfaceLine:
 
     track: Track
     strip: tuple[float, float]  #: [w_min, w_max] in the surface coordinate
-    jerk: float  #: the bound on |d^3 w / ds^3|
+    jerk: float  #: the bound on ``|d^3 w / ds^3|``
     #: (s, w) -> (g, unit rider direction, unit surface normal), 9 x 1, SX
     geometry: ca.Function
     #: s -> (n, PATH_ORDER + 1): the file's path w(s) and its derivatives in s
     path: Callable[[FloatArray], FloatArray]
+    #: (s, w, w', w'') -> the jet where the track gives it by the product rule (a banked
+    #: ribbon, :mod:`pumptrack.tracks.ribbon`); None: CasADi's total derivatives of geometry
+    ribbon_jet: ca.Function | None = None
 
     @property
     def coordinate(self) -> str:
@@ -76,7 +80,9 @@ class SurfaceLine:
     @cached_property
     def _jet_function(self) -> ca.Function:
         """(s, w, w', w'') -> the jet: the total derivatives of the module docstring, taken on
-        symbols (CasADi differentiates with respect to symbols only)."""
+        symbols (CasADi differentiates with respect to symbols only); a ribbon's own."""
+        if self.ribbon_jet is not None:
+            return self.ribbon_jet
         s, w, dw, ddw = (ca.SX.sym(n) for n in ("s", "w", "dw", "ddw"))
         point = self.geometry(s, w)
         parts = [point[0:3], point[3:6], point[6:9]]
@@ -202,6 +208,9 @@ def _build(track: Track) -> SurfaceLine:
             f"{spec.where(key)}: the file's own path leaves the strip [{lo:g}, {hi:g}] "
             f"(it spans {spans})"
         )
+    if spec.geometry == "centreline" and spec.rider == "normal":
+        return SurfaceLine(track, (lo, hi), jerk, ribbon.geometry(track), path,
+                           ribbon.line_jet(track))  # fmt: skip
     s_grid = np.linspace(0.0, track.extent, symbolic.SIGN_POINTS)
     geometry = _geometry(off, q, s_grid, path(s_grid)[:, 0])
     return SurfaceLine(track, (lo, hi), jerk, geometry, path)
