@@ -42,6 +42,8 @@ def check_options(opts: dict) -> None:
     for key, why in REFUSED.items():
         if opts.get(key) is not None:
             raise InputError(why)
+    if opts.get("line", "fixed") != "fixed":
+        raise InputError("--jumps rides the track file's line: --line free has no flight yet")
     if opts.get("solver") == "fatrop":
         raise InputError("--jumps is solved with IPOPT: fatrop's stages need one state size")
     if opts.get("hessian", "exact") != "exact":

@@ -141,6 +141,7 @@ def test_optimum_beats_passive_and_matches_the_ground_only_solver(
         (["--objective", "distance"], "--jumps needs --objective min-time"),
         (["--animate"], "--animate is not supported with --jumps"),
         (["--solver", "fatrop"], "fatrop"),
+        (["--line", "free"], "--line free has no flight yet"),
         (["--track", "paper"], "no flight on track 'paper'"),
     ],
 )
