@@ -171,8 +171,7 @@ def rhs(
     if not isinstance(track, SurfaceLine):
         return ground.reshape(*batch, N_STATE)
     _, points, v, _ = _line_points(x, u)
-    carried = points[:, 2:] * ground[:, :1]  # w' s', w'' s'
-    line = np.column_stack([carried, v * ground[:, 0]])
+    line = np.column_stack(layout.line_rows(points[:, 2], points[:, 3], v, ground[:, 0]))
     return np.hstack([ground, line]).reshape(*batch, layout.N_LINE_STATE)
 
 

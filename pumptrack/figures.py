@@ -44,7 +44,7 @@ from pumptrack.nlp import OcpResult, line_of
 from pumptrack.passive import PassiveRun
 from pumptrack.scenario import Scenario
 from pumptrack.trajectory import values_at
-from pumptrack.view.scene import ribbon, strip, surface_span
+from pumptrack.view.scene import centreline, ribbon, strip, surface_span
 
 
 def _until_target(run: PassiveRun) -> tuple[FloatArray, FloatArray]:
@@ -233,7 +233,7 @@ def _track(d: FigureData) -> Figure:
               color="0.9", lw=0, label=surface)  # fmt: skip
     own = None
     if line is not None:  # the file's own path beside the chosen line
-        own = track.jet(s, 1, r.backend)[:, [layout.jet_c(0, i) for i in range(3)]]
+        own = centreline(track, s, r.backend)
         plan.plot(own[keep, 0], own[keep, 1], color="0.3", lw=1.0, ls="--",
                   label="the track file's path")  # fmt: skip
     bike = d.kin.bike[keep]

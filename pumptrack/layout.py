@@ -18,7 +18,7 @@ Python code imports them from here. Nothing else spells out an index.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     import numpy as np
@@ -88,6 +88,12 @@ KERNEL_JET_ORDER |= {v: KERNEL_JET_ORDER[k] | JET_WITH_NORMAL for k, v in LOSSY_
 PATH_QUANTITIES: tuple[str, ...] = ("N", "T", "S", "P_link", "F_link", "v_link")
 KERNEL_JET_ORDER["contact_jac"] = 3 | JET_WITH_NORMAL
 KERNEL_JET_ORDER["contact_hess"] = 4 | JET_WITH_NORMAL
+
+
+def line_rows(dw: Any, ddw: Any, v: Any, ds: Any) -> tuple[Any, Any, Any]:
+    """A free line's rows of x' (NumPy or CasADi): w' s', w'' s' and v s', its derivatives in
+    s carried along with s (pumptrack.line_model)."""
+    return dw * ds, ddw * ds, v * ds
 
 
 def lossy(p: Sequence[float] | NDArray[np.float64]) -> bool:

@@ -27,7 +27,7 @@ import numpy as np
 from pumptrack import layout, native
 from pumptrack.arrays import FloatArray
 from pumptrack.casadi_model import ModelFunctions, functions_of, stage_path_step
-from pumptrack.line_native import externals, point_functions
+from pumptrack.line_native import externals, ground_point, jet_at, point_functions
 from pumptrack.params import Params
 from pumptrack.sources import generated_module
 from pumptrack.tracks.surface_line import SurfaceLine
@@ -35,11 +35,15 @@ from pumptrack.tracks.surface_line import SurfaceLine
 Point = Callable[[ca.MX, ca.MX], ca.MX]
 
 
-def _points(
-    params: Params, line: SurfaceLine, backend: str
-) -> tuple[ca.Function, Point, Point, Any, str]:
-    """The ODE as a Function of (x, u), the ODE and the path quantities at a point, the
-    symbol type and the backend that runs (native falls back to python, said on stderr)."""
+def _bound(ode: ca.Function, p: FloatArray, sym: Any) -> ca.Function:
+    """(x[7], u[2]) -> x'[7]: the point ODE (x, u, p) with these parameters, in ``sym``."""
+    x, u = sym.sym("x", layout.N_LINE_STATE), sym.sym("u", layout.N_LINE_INPUT)
+    return ca.Function("ode", [x, u], [ode(x, u, p)], ["x", "u"], ["xdot"])
+
+
+def _points(params: Params, line: SurfaceLine, backend: str) -> tuple[ca.Function, Point, Any, str]:
+    """The ODE as a Function of (x, u), the path quantities at a point, the symbol type and
+    the backend that runs (native falls back to python, said on stderr)."""
     p = params.as_array()
     lossy = layout.lossy(p)
     if backend == "native" and not native.forced_python():
@@ -48,28 +52,21 @@ def _points(
         except native.NativeUnavailable as exc:
             print(f"pumptrack: the free line runs on CasADi's SX: {exc}", file=sys.stderr)
         else:
-            pm = ca.DM(p)
-            x, u = ca.MX.sym("x", layout.N_LINE_STATE), ca.MX.sym("u", layout.N_LINE_INPUT)
-            fn = ca.Function("ode", [x, u], [ode(x, u, pm)], ["x", "u"], ["xdot"])
-            return fn, lambda w, v: ode(w, v, pm), lambda w, v: contact(w, v, pm), ca.MX, "native"
+            return _bound(ode, p, ca.MX), lambda w, v: contact(w, v, p), ca.MX, "native"
     ode, contact = point_functions(line, lossy)
-    fn = line_rhs(params, line)
-    return fn, lambda w, v: ode(w, v, p), lambda w, v: contact(w, v, p), ca.SX, "python"
+    return _bound(ode, p, ca.SX), lambda w, v: contact(w, v, p), ca.SX, "python"
 
 
 def line_rhs(params: Params, line: SurfaceLine) -> ca.Function:
     """(x[7], u[2]) -> x'[7] on a free line (module docstring), SX."""
-    p = params.as_array()
-    ode, _ = point_functions(line, layout.lossy(p))
-    x, u = ca.SX.sym("x", layout.N_LINE_STATE), ca.SX.sym("u", layout.N_LINE_INPUT)
-    return ca.Function("ode", [x, u], [ode(x, u, p)], ["x", "u"], ["xdot"])
+    return _points(params, line, "python")[0]
 
 
 def line_functions(
     params: Params, h: float, line: SurfaceLine, backend: str = "native"
 ) -> ModelFunctions:
     """The ODE, its RK4 step and the horizons on a free line."""
-    fn, _, _, sym, ran = _points(params, line, backend)
+    fn, _, sym, ran = _points(params, line, backend)
     return functions_of(fn, h, ran, sym)
 
 
@@ -77,7 +74,7 @@ def line_path_step(
     params: Params, h: float, line: SurfaceLine, free: bool = False, backend: str = "native"
 ) -> ca.Function:
     """The path quantities on the four RK4 stages, as casadi_model.path_step, on the line."""
-    fn, _, contact, sym, _ = _points(params, line, backend)
+    fn, contact, sym, _ = _points(params, line, backend)
     return stage_path_step(fn, lambda w, v: ca.vertsplit(contact(w, v)), h, free, sym)
 
 
@@ -85,10 +82,9 @@ def line_energy(params: Params, line: SurfaceLine) -> ca.Function:
     """(x[7]) -> (kinetic, potential) [J] on the line, from the generated kinematics kernel."""
     x = ca.SX.sym("x", layout.N_LINE_STATE)
     blocks = layout.KERNEL_OUTPUTS["kinematics"]
-    w = layout.LINE_W
-    z = [x[i] for i in range(layout.N_STATE)] + [0.0]
-    jet = line.jet(x[0], x[w], x[w + 1], x[w + 2])
-    out = generated_module().kinematics(z, jet, list(params.as_array()), ca)
+    out = generated_module().kinematics(
+        ground_point(x), jet_at(line, x), list(params.as_array()), ca
+    )
     energies = [out[blocks[k][0]] for k in ("kinetic", "potential")]
     return ca.Function("line_energy", [x], energies, ["x"], ["kinetic", "potential"])
 

@@ -28,6 +28,7 @@ from pathlib import Path
 import casadi as ca
 
 from pumptrack import layout, native
+from pumptrack.casadi_model import path_quantities
 from pumptrack.native_build import EXT_SUFFIX, compiler
 from pumptrack.sources import generated_module
 from pumptrack.tracks.surface_line import SurfaceLine
@@ -39,14 +40,17 @@ from pumptrack.tracks.surface_line import SurfaceLine
 FLAGS = ("-shared", "-fPIC", "-g0", "-fno-math-errno")
 OPTIMISE_BELOW = 2_000_000  #: -O1 below this many characters of C, -O0 above
 ODE, CONTACT = "line_ode", "line_contact"
+LIBRARY = f"pt_line{EXT_SUFFIX}"
 
 
-def _ground(x: ca.SX, u: ca.SX) -> list:
-    """The ground model's point z = (s, s', l, l', u) of a free line's state and inputs."""
-    return [x[i] for i in range(layout.N_STATE)] + [u[0]]
+def ground_point(x: ca.SX, u: ca.SX | None = None) -> list:
+    """The ground model's point z = (s, s', l, l', u) of a free line's state and inputs (u = 0
+    without inputs)."""
+    return [x[i] for i in range(layout.N_STATE)] + [0.0 if u is None else u[0]]
 
 
-def _jet(line: SurfaceLine, x: ca.SX) -> list:
+def jet_at(line: SurfaceLine, x: ca.SX) -> list:
+    """The line's jet at a free line's state (s and the line's states)."""
     w = layout.LINE_W
     return line.jet(x[0], x[w], x[w + 1], x[w + 2])
 
@@ -58,14 +62,12 @@ def point_functions(line: SurfaceLine, lossy: bool) -> tuple[ca.Function, ca.Fun
     x = ca.SX.sym("x", layout.N_LINE_STATE)
     u = ca.SX.sym("u", layout.N_LINE_INPUT)
     p = ca.SX.sym("p", layout.N_PARAMS)
-    gen, params, jet = generated_module(), [p[i] for i in range(layout.N_PARAMS)], _jet(line, x)
-    ground = getattr(gen, "rhs_lossy" if lossy else "rhs")(_ground(x, u), jet, params, ca)
-    w, ds = layout.LINE_W, x[1]
-    carried = [x[w + 1] * ds, x[w + 2] * ds, u[1] * ds]
+    gen, params, jet = generated_module(), [p[i] for i in range(layout.N_PARAMS)], jet_at(line, x)
+    ground = getattr(gen, "rhs_lossy" if lossy else "rhs")(ground_point(x, u), jet, params, ca)
+    w = layout.LINE_W
+    carried = layout.line_rows(x[w + 1], x[w + 2], u[1], x[1])
     ode = ca.Function(ODE, [x, u, p], [ca.vertcat(*ground, *carried)], ["x", "u", "p"], ["xdot"])
-    contact = gen.contact(_ground(x, u), jet, params, ca)
-    blocks = layout.KERNEL_OUTPUTS["contact"]
-    q = ca.vertcat(*[contact[blocks[name][0]] for name in layout.PATH_QUANTITIES])
+    q = ca.vertcat(*path_quantities(gen.contact(ground_point(x, u), jet, params, ca)))
     return ode, ca.Function(CONTACT, [x, u, p], [q], ["x", "u", "p"], ["Q"])
 
 
@@ -81,49 +83,41 @@ def source(line: SurfaceLine, lossy: bool) -> str:
         return (Path(tmp) / "pt_line.c").read_text(encoding="utf-8")
 
 
-def _compile(text: str, folder: Path) -> Path:
-    """Compile the C text into ``folder`` (published whole, as pumptrack.native does)."""
-    target = folder / f"pt_line{EXT_SUFFIX}"
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix="build-", dir=folder.parent))
-    try:
+def _compile(text: str, folder: Path) -> None:
+    """Compile the C text into the library LIBRARY of ``folder`` (pumptrack.native.publish)."""
+
+    def build(tmp: Path) -> None:
         (tmp / "pt_line.c").write_text(text, encoding="utf-8")
         level = "-O1" if len(text) < OPTIMISE_BELOW else "-O0"
-        c_file, out = str(tmp / "pt_line.c"), str(tmp / target.name)
-        cmd = [*compiler(), *FLAGS, level, c_file, "-o", out, "-lm"]
+        cmd = [*compiler(), *FLAGS, level, str(tmp / "pt_line.c"), "-o", str(tmp / LIBRARY), "-lm"]
         proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
         if proc.returncode != 0:
             raise native.NativeUnavailable(f"the free line's C build failed: {proc.stderr.strip()}")
-        try:
-            tmp.rename(folder)
-        except OSError:  # another process published first; its library is as good as ours
-            pass
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    return target
+
+    native.publish(folder, build)
 
 
-#: The loaded externals by library, so that CasADi keeps each derivative level loaded.
-_LOADED: dict[Path, tuple[ca.Function, ca.Function]] = {}
+#: The loaded externals by line and kind: the C is generated (0.1 to 1 s) and loaded once per
+#: process, and CasADi keeps each derivative level loaded.
+_LOADED: dict[tuple, tuple[ca.Function, ca.Function]] = {}
 
 
 def externals(line: SurfaceLine, lossy: bool) -> tuple[ca.Function, ca.Function]:
     """The point functions as CasADi externals of their compiled C (compiled on first use, said
     on stderr); raises native.NativeUnavailable without a compiler or when the build fails."""
+    if (line.key, lossy) in _LOADED:
+        return _LOADED[line.key, lossy]
     text = source(line, lossy)
-    key = hashlib.sha256((text + repr((FLAGS, OPTIMISE_BELOW, compiler()))).encode()).hexdigest()[
-        :24
-    ]
-    folder = native.cache_root() / "lines" / key
-    target = folder / f"pt_line{EXT_SUFFIX}"
-    if not target.is_file():
+    digest = hashlib.sha256((text + repr((FLAGS, OPTIMISE_BELOW, compiler()))).encode())
+    folder = native.cache_root() / "lines" / digest.hexdigest()[:24]
+    if not (folder / LIBRARY).is_file():
         if shutil.which(compiler()[0]) is None:
             raise native.NativeUnavailable("no C compiler found for the free line's kernels")
         size = len(text) / 1e6
         print(f"pumptrack: compiling the free line's kernels of track '{line.track.name}' "
               f"({size:.1f} MB of C, once per track: 10 to 20 s) ...", file=sys.stderr,
               flush=True)  # fmt: skip
-        target = _compile(text, folder)
-    if target not in _LOADED:
-        _LOADED[target] = (ca.external(ODE, str(target)), ca.external(CONTACT, str(target)))
-    return _LOADED[target]
+        _compile(text, folder)
+    path = str(folder / LIBRARY)
+    _LOADED[line.key, lossy] = (ca.external(ODE, path), ca.external(CONTACT, path))
+    return _LOADED[line.key, lossy]

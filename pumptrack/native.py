@@ -21,6 +21,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -120,6 +121,22 @@ def _compile_into(tmp: Path, extra: Extra | None) -> None:
     (tmp / DIGEST_NAME).write_text(_file_digest(tmp / name) + "\n")
 
 
+def publish(folder: Path, build: Callable[[Path], None]) -> None:
+    """Build into a fresh folder beside ``folder`` and rename it into place whole, so that
+    concurrent first uses never see half a build; where another process published first, its
+    build stands (as good as ours)."""
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix="build-", dir=folder.parent))
+    try:
+        build(tmp)
+        try:
+            tmp.rename(folder)
+        except OSError:  # another process published first
+            pass
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
 def ensure_built(extra: Extra | None = None) -> tuple[Path, float | None]:
     """Path of a valid cached library, building it first if needed; and the build time."""
     folder = cache_root() / build_key(extra)
@@ -132,17 +149,8 @@ def ensure_built(extra: Extra | None = None) -> tuple[Path, float | None]:
     cc = compiler()
     if shutil.which(cc[0]) is None:
         raise NativeUnavailable(f"no C compiler found (CC = {' '.join(cc)!r})")
-    folder.parent.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    tmp = Path(tempfile.mkdtemp(prefix="build-", dir=folder.parent))
-    try:
-        _compile_into(tmp, extra)
-        try:
-            tmp.rename(folder)
-        except OSError:  # another process published first; its library is as good as ours
-            pass
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+    publish(folder, lambda tmp: _compile_into(tmp, extra))
     lib = _cached_library(folder, name)
     if lib is None:
         raise NativeUnavailable(f"the built library in {folder} failed its integrity check")

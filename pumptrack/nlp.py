@@ -297,7 +297,8 @@ def _bounds(settings: OcpSettings, objective: objectives.Objective, st: shooting
         entry = line.path(np.array([settings.initial_state[0]]))[0, :2]
         w = slice(layout.LINE_W, layout.LINE_W + 2)
         lbx[0, w] = ubx[0, w] = entry
-        lbx[1:, 1] = np.maximum(lbx[1:, 1], 0.0)
+        ds = layout.STATE.index("ds")
+        lbx[1:, ds] = np.maximum(lbx[1:, ds], 0.0)
         lbu[:, 1], ubu[:, 1] = -line.jerk, line.jerk
     lbp, ubp = objective.parameter_bounds()
     lba, uba = (np.tile(b, (n, 1)) for b in objective.auxiliary_bounds())

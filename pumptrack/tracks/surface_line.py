@@ -59,6 +59,11 @@ class SurfaceLine:
     ribbon_jet: ca.Function | None = None
 
     @property
+    def key(self) -> tuple[str, tuple[tuple[str, float], ...]]:
+        """What makes this line this one: the track's data and parameter values."""
+        return line_key(self.track)
+
+    @property
     def coordinate(self) -> str:
         """The name of w: a surface's coordinate (the paper's w), a centreline's "offset"."""
         spec = self.track.spec
@@ -154,10 +159,15 @@ def _casadi_namespace() -> dict:
 _LINES: dict[tuple[str, tuple[tuple[str, float], ...]], SurfaceLine] = {}
 
 
+def line_key(track: Track) -> tuple[str, tuple[tuple[str, float], ...]]:
+    """A track's free line's key: its file's data and its parameter values."""
+    return track.spec.digest, track.values
+
+
 def free_line(track: Track) -> SurfaceLine:
     """The free line of a surface track with a ``line_strip`` (built once per track); TrackError
     (one line) when the track has none or its strip or jerk bound is not a finite range."""
-    key = (track.spec.digest, track.values)
+    key = line_key(track)
     if key not in _LINES:
         _LINES[key] = _build(track)
     return _LINES[key]

@@ -92,6 +92,11 @@ def _unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
+def centreline(track: Track, s: np.ndarray, backend: str = "native") -> np.ndarray:
+    """The track's own line c(s) at the points s, (n, 3) [m]."""
+    return track.jet(s, 1, backend)[:, [layout.jet_c(0, i) for i in range(3)]]
+
+
 def ribbon(track: Track, s: np.ndarray, backend: str = "native") -> np.ndarray:
     """x, y, z (3, across, len(s)) of the surface band c + w (t x nu) - drop nu along s."""
     jet = track.jet(s, 1 | layout.JET_WITH_NORMAL, backend)
@@ -139,7 +144,7 @@ def passes(track: Track, s: np.ndarray, backend: str = "native") -> tuple[Passed
         return ()
     at = np.array([p[1] for p in found])
     lap = _laps(track, at, float(s[0]))
-    c = track.jet(at, 1, backend)[:, [layout.jet_c(0, i) for i in range(3)]]
+    c = centreline(track, at, backend)
     c[:, 2] += LAP_LIFT * lap
     return tuple(
         Passed(f.kind, f.label, float(where), float(m), int(k) + 1 if closed else 0,
@@ -192,7 +197,7 @@ def build(
         return sc
     s = traj.x[:, 0]
     surface = strip(line, surface_span(track, s))
-    own = track.jet(s, 1, backend)[:, [layout.jet_c(0, i) for i in range(3)]]
+    own = centreline(track, s, backend)
     lift = LAP_LIFT * _laps(track, s, float(s[0]))[:, None] * np.array([0.0, 0.0, 1.0])
     everything = np.concatenate([sc.bounds.T, surface.reshape(3, -1).T, own])
     bounds = np.stack([everything.min(axis=0), everything.max(axis=0)], axis=1)
